@@ -1,0 +1,1 @@
+"""Field and backseat log import and analysis."""

@@ -1,0 +1,1 @@
+"""Autopilots: pitch PID, heading PID, integral SMC heading, LOS observer, propeller setting."""

@@ -1,0 +1,6 @@
+"""Core utilities shared by every layer: angles, rotations, errors, the JIT switch."""
+
+from auvguide.core.angles import sat, wrap
+from auvguide.core.errors import AuvguideError, ConfigError
+
+__all__ = ["wrap", "sat", "AuvguideError", "ConfigError"]

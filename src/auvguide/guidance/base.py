@@ -1,0 +1,168 @@
+"""The guidance-law protocol shared by every law, the simulator and the backseat.
+
+Contract of a guidance law (checked for every registered law by ``tests/guidance/test_conformance.py``):
+
+1. ``law.params_type`` is a frozen dataclass. Its ``__post_init__`` validates every field and raises
+   :class:`~auvguide.core.errors.ConfigError` naming the field. ``law.default_params()`` returns the
+   paper's simulation gains. ``params.to_kernel()`` returns a float64 vector for the compiled kernel.
+2. ``law.initial_state(params)`` returns a :class:`GuidanceState` (estimates and integrators, all 0
+   unless the params say otherwise). States are immutable values.
+3. ``law.step(params, state, segment, p_ned, dt, crab=None)`` is pure: it returns
+   ``(GuidanceCommand, Diagnostics, next_state)``, never mutates its inputs, prints nothing, keeps no
+   globals and never switches waypoints (a :mod:`auvguide.paths.switching` policy owns the segment).
+4. ``command.psi_d`` is wrapped to ``[-pi, pi)``; ``command.theta_d`` is in ``(-pi/2, pi/2)``; both rad.
+5. ``diagnostics`` report the errors used (``x_e, y_e, z_e``), the crab-angle estimates or the supplied
+   crab angles that entered the command (``alpha_hat, beta_hat``, rad), and the look-ahead distances
+   used (``Delta_h, Delta_v``, m). ``aux`` is law-specific (documented on the law).
+6. Laws with ``needs_crab = True`` (FxTLOS) read ``crab = (alpha, beta)`` (rad) and raise ConfigError
+   when it is missing.
+7. ``law.kernel`` is the compiled step with the signature
+
+       kernel(p, s, seg, pos, crab, dt, s_next, diag) -> (psi_d, theta_d)
+
+   ``p`` = ``params.to_kernel()``, ``s``/``s_next`` = state vectors of length ``STATE_N``,
+   ``seg`` = segment layout of :mod:`auvguide.paths.segment` (``SEG_N``), ``pos`` = (x, y, z) NED,
+   ``crab`` = (alpha, beta) (NaN when unknown), ``diag`` of length ``DIAG_N`` in ``DIAG_NAMES`` order.
+   ``step`` is a thin wrapper around it, so both paths give identical numbers.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from typing import Any, Callable, NamedTuple
+
+import numpy as np
+
+from auvguide.core.errors import ConfigError
+from auvguide.paths.segment import Segment
+
+STATE_NAMES = ("alpha_hat", "beta_hat", "y_int", "z_int")
+STATE_N = len(STATE_NAMES)
+DIAG_NAMES = ("x_e", "y_e", "z_e", "alpha_hat", "beta_hat", "Delta_h", "Delta_v", "aux")
+DIAG_N = len(DIAG_NAMES)
+
+
+class GuidanceCommand(NamedTuple):
+    """Desired heading ``psi_d`` (rad, wrapped) and pitch ``theta_d`` (rad, > 0 nose up)."""
+
+    psi_d: float
+    theta_d: float
+
+
+class Diagnostics(NamedTuple):
+    """What the law used to form its command (see contract item 5)."""
+
+    x_e: float
+    y_e: float
+    z_e: float
+    alpha_hat: float
+    beta_hat: float
+    Delta_h: float
+    Delta_v: float
+    aux: float
+
+
+@dataclass(frozen=True)
+class GuidanceState:
+    """Explicit state of a law: crab-angle estimates (rad) and integrators (m s, ILOS)."""
+
+    alpha_hat: float = 0.0
+    beta_hat: float = 0.0
+    y_int: float = 0.0
+    z_int: float = 0.0
+
+    def to_kernel(self) -> np.ndarray:
+        return np.array([self.alpha_hat, self.beta_hat, self.y_int, self.z_int], dtype=float)
+
+    @classmethod
+    def from_kernel(cls, s: np.ndarray) -> "GuidanceState":
+        return cls(*(float(v) for v in s[:STATE_N]))
+
+
+class CrabAngles(NamedTuple):
+    """Vertical ``alpha`` and horizontal ``beta`` crab angles (rad), e.g. from DVL velocities."""
+
+    alpha: float
+    beta: float
+
+
+@dataclass(frozen=True)
+class GuidanceLaw:
+    """A registered law: its params type, its compiled kernel and the pure ``step`` around it."""
+
+    name: str
+    params_type: type
+    kernel: Callable
+    description: str
+    needs_crab: bool = False
+
+    def default_params(self, **overrides: Any):
+        return self.params_type(**overrides)
+
+    def initial_state(self, params) -> GuidanceState:
+        init = getattr(params, "initial_state", None)
+        return init() if callable(init) else GuidanceState()
+
+    def step(self, params, state: GuidanceState, segment: Segment, p_ned, dt: float, crab=None):
+        """Pure step: ``(GuidanceCommand, Diagnostics, next_state)``. See the module contract."""
+        if not isinstance(params, self.params_type):
+            raise ConfigError("params", f"{self.name} expects {self.params_type.__name__}, got {type(params).__name__}")
+        if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
+            raise ConfigError("dt", f"must be finite and > 0, got {dt!r}")
+        pos = np.array(p_ned, dtype=float).reshape(-1)
+        if pos.shape != (3,) or not np.all(np.isfinite(pos)):
+            raise ConfigError("p_ned", f"must be a finite NED 3-vector, got {p_ned!r}")
+        if crab is None:
+            if self.needs_crab:
+                raise ConfigError("crab", f"{self.name} needs measured crab angles (alpha, beta)")
+            crab_arr = np.array([math.nan, math.nan])
+        else:
+            crab_arr = np.array(crab, dtype=float).reshape(-1)
+            if crab_arr.shape != (2,) or (self.needs_crab and not np.all(np.isfinite(crab_arr))):
+                raise ConfigError("crab", f"must be finite (alpha, beta) in rad, got {crab!r}")
+        s_next = np.empty(STATE_N)
+        diag = np.empty(DIAG_N)
+        psi_d, theta_d = self.kernel(
+            params.to_kernel(), state.to_kernel(), segment.to_kernel(), pos, crab_arr, float(dt), s_next, diag
+        )
+        return (
+            GuidanceCommand(float(psi_d), float(theta_d)),
+            Diagnostics(*(float(v) for v in diag)),
+            GuidanceState.from_kernel(s_next),
+        )
+
+
+def params_to_kernel(params) -> np.ndarray:
+    """Default ``to_kernel``: the dataclass fields in declaration order as float64."""
+    return np.array([float(getattr(params, f.name)) for f in fields(params)], dtype=float)
+
+
+_REGISTRY: dict[str, GuidanceLaw] = {}
+
+
+def register(law: GuidanceLaw) -> GuidanceLaw:
+    """Add a law to the registry (names are unique and never change meaning)."""
+    if law.name in _REGISTRY and _REGISTRY[law.name] is not law:
+        raise ValueError(f"guidance law {law.name!r} is already registered")
+    _REGISTRY[law.name] = law
+    return law
+
+
+def get_law(name: str) -> GuidanceLaw:
+    """The registered law called ``name``; ConfigError listing the known names otherwise."""
+    _load_builtin_laws()
+    try:
+        return _REGISTRY[name]
+    except KeyError:
+        raise ConfigError("guidance", f"unknown guidance law {name!r}; known: {', '.join(sorted(_REGISTRY))}") from None
+
+
+def law_names() -> list[str]:
+    _load_builtin_laws()
+    return sorted(_REGISTRY)
+
+
+def _load_builtin_laws() -> None:
+    # Importing the package registers the built-in laws (each module calls ``register``).
+    import auvguide.guidance  # noqa: F401

@@ -1,0 +1,1 @@
+"""Typed scenario configs (TOML), the versioned catalogue and the paper's experiments."""

@@ -1,0 +1,1 @@
+"""Integrators, the multi-rate closed loop and the SimulationResult."""
