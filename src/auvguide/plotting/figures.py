@@ -1,0 +1,196 @@
+"""The six panels of the paper's simulation figures, all laws overlaid and labelled.
+
+Every function takes ``runs``: a mapping ``label -> result`` where a result is anything that returns the
+channel arrays of docs/architecture.md by ``result["name"]`` (a SimulationResult or a dict), plus the
+waypoints (N x 3 NED). Functions take ``ax=None`` (or ``fig=None``) and return the Figure.
+Angles are shown in degrees, depth positive down as in NED.
+"""
+
+from __future__ import annotations
+
+from typing import Mapping
+
+import matplotlib
+
+matplotlib.use("Agg", force=False)
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+
+PANELS = ("path3d", "planes", "errors", "crab", "commands", "lookahead")
+
+_STYLE = {
+    "alos": dict(color="tab:blue"),
+    "alos-R8": dict(color="tab:cyan", linestyle="--"),
+    "afxtlos": dict(color="tab:green"),
+    "tvld-afxtlos": dict(color="tab:red"),
+    "fxtlos": dict(color="tab:olive"),
+    "los": dict(color="tab:gray"),
+    "ilos": dict(color="tab:brown"),
+}
+_EXTRA = ["tab:purple", "tab:pink", "tab:orange", "black"]
+
+
+def style_for(label: str, i: int = 0) -> dict:
+    """Line style for a law label (stable colours across figures)."""
+    if label in _STYLE:
+        return dict(_STYLE[label])
+    base = label.split("@")[0].split(" ")[0]
+    if base in _STYLE:
+        return dict(_STYLE[base], linestyle=":")
+    return dict(color=_EXTRA[i % len(_EXTRA)])
+
+
+def _new(fig, nrows=1, ncols=1, figsize=(7.0, 4.5), **kw):
+    if fig is None:
+        fig = plt.figure(figsize=figsize, constrained_layout=True)
+    axes = fig.subplots(nrows, ncols, squeeze=False, **kw)
+    return fig, axes
+
+
+def fig_path3d(runs: Mapping, waypoints, fig: Figure | None = None, title: str = "") -> Figure:
+    """(a) 3-D path: North, East, Down (depth axis inverted), waypoints marked."""
+    if fig is None:
+        fig = plt.figure(figsize=(7.0, 5.5), constrained_layout=True)
+    ax = fig.add_subplot(1, 1, 1, projection="3d")
+    wp = np.asarray(waypoints, dtype=float)
+    ax.plot(wp[:, 1], wp[:, 0], wp[:, 2], "k--", lw=1.0, label="path")
+    ax.scatter(wp[:, 1], wp[:, 0], wp[:, 2], c="k", s=8)
+    for i, (label, r) in enumerate(runs.items()):
+        ax.plot(r["y"], r["x"], r["z"], lw=1.3, label=label, **style_for(label, i))
+    ax.set_xlabel("East (m)")
+    ax.set_ylabel("North (m)")
+    ax.set_zlabel("Down (m)")
+    ax.invert_zaxis()
+    ax.view_init(elev=25, azim=-60)
+    ax.legend(loc="upper left", fontsize=8)
+    ax.set_title(title or "3-D path tracking")
+    return fig
+
+
+def fig_planes(runs: Mapping, waypoints, fig: Figure | None = None, title: str = "") -> Figure:
+    """(b) horizontal (North-East) and vertical (depth along path distance) planes."""
+    fig, axes = _new(fig, 1, 2, figsize=(11.0, 4.5))
+    axh, axv = axes[0]
+    wp = np.asarray(waypoints, dtype=float)
+    axh.plot(wp[:, 1], wp[:, 0], "k--", lw=1.0, label="path")
+    axh.scatter(wp[:, 1], wp[:, 0], c="k", s=8)
+    s_wp = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(wp[:, :2], axis=0), axis=1))])
+    axv.plot(s_wp, wp[:, 2], "k--", lw=1.0, label="path")
+    for i, (label, r) in enumerate(runs.items()):
+        st = style_for(label, i)
+        x, y, z = np.asarray(r["x"]), np.asarray(r["y"]), np.asarray(r["z"])
+        axh.plot(y, x, lw=1.3, label=label, **st)
+        s = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(x), np.diff(y)))])
+        axv.plot(s, z, lw=1.3, label=label, **st)
+    axh.set_xlabel("East (m)")
+    axh.set_ylabel("North (m)")
+    axh.set_aspect("equal", adjustable="datalim")
+    axh.set_title("horizontal plane")
+    axv.set_xlabel("horizontal distance travelled (m)")
+    axv.set_ylabel("depth (m)")
+    axv.invert_yaxis()
+    axv.set_title("vertical plane")
+    axh.legend(fontsize=8)
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+def fig_errors(runs: Mapping, fig: Figure | None = None, title: str = "") -> Figure:
+    """(c) cross-track y_e and vertical-track z_e errors against time."""
+    fig, axes = _new(fig, 2, 1, figsize=(8.0, 5.5), sharex=True)
+    for i, (label, r) in enumerate(runs.items()):
+        st = style_for(label, i)
+        axes[0, 0].plot(r["t"], r["y_e"], lw=1.0, label=label, **st)
+        axes[1, 0].plot(r["t"], r["z_e"], lw=1.0, label=label, **st)
+    axes[0, 0].set_ylabel("cross-track $y_e$ (m)")
+    axes[1, 0].set_ylabel("vertical-track $z_e$ (m)")
+    axes[1, 0].set_xlabel("time (s)")
+    for ax in axes[:, 0]:
+        ax.axhline(0.0, color="k", lw=0.5)
+        ax.grid(alpha=0.3)
+    axes[0, 0].legend(fontsize=8)
+    axes[0, 0].set_title(title or "tracking errors")
+    return fig
+
+
+def fig_crab(runs: Mapping, fig: Figure | None = None, title: str = "") -> Figure:
+    """(d) crab-angle estimates (solid) against the true crab angles (dashed), degrees."""
+    fig, axes = _new(fig, 2, 1, figsize=(8.0, 5.5), sharex=True)
+    for i, (label, r) in enumerate(runs.items()):
+        st = style_for(label, i)
+        axes[0, 0].plot(r["t"], np.degrees(r["beta_hat"]), lw=1.0, label=f"{label} $\\hat\\beta$", **st)
+        axes[1, 0].plot(r["t"], np.degrees(r["alpha_hat"]), lw=1.0, label=f"{label} $\\hat\\alpha$", **st)
+        st_true = dict(st, linestyle="--", alpha=0.6)
+        axes[0, 0].plot(r["t"], np.degrees(r["beta"]), lw=0.8, label=f"{label} $\\beta$ (true)", **st_true)
+        axes[1, 0].plot(r["t"], np.degrees(r["alpha"]), lw=0.8, label=f"{label} $\\alpha$ (true)", **st_true)
+    axes[0, 0].set_ylabel("horizontal crab $\\beta$ (deg)")
+    axes[1, 0].set_ylabel("vertical crab $\\alpha$ (deg)")
+    axes[1, 0].set_xlabel("time (s)")
+    for ax in axes[:, 0]:
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, ncol=2)
+    axes[0, 0].set_title(title or "crab-angle estimates vs true")
+    return fig
+
+
+def fig_commands(runs: Mapping, fig: Figure | None = None, title: str = "") -> Figure:
+    """(e) desired pitch theta_d and yaw psi_d from the guidance laws, degrees."""
+    fig, axes = _new(fig, 2, 1, figsize=(8.0, 5.5), sharex=True)
+    for i, (label, r) in enumerate(runs.items()):
+        st = style_for(label, i)
+        axes[0, 0].plot(r["t"], np.degrees(r["theta_d"]), lw=1.0, label=label, **st)
+        axes[1, 0].plot(r["t"], np.degrees(np.unwrap(np.asarray(r["psi_d"]))), lw=1.0, label=label, **st)
+    axes[0, 0].set_ylabel("pitch command $\\theta_d$ (deg)")
+    axes[1, 0].set_ylabel("yaw command $\\psi_d$ (deg, unwrapped)")
+    axes[1, 0].set_xlabel("time (s)")
+    for ax in axes[:, 0]:
+        ax.grid(alpha=0.3)
+    axes[0, 0].legend(fontsize=8)
+    axes[0, 0].set_title(title or "pitch and yaw commands")
+    return fig
+
+
+def fig_lookahead(runs: Mapping, fig: Figure | None = None, title: str = "") -> Figure:
+    """(f) horizontal and vertical look-ahead distances used by each law."""
+    fig, axes = _new(fig, 2, 1, figsize=(8.0, 5.0), sharex=True)
+    for i, (label, r) in enumerate(runs.items()):
+        st = style_for(label, i)
+        axes[0, 0].plot(r["t"], r["Delta_h"], lw=1.0, label=label, **st)
+        axes[1, 0].plot(r["t"], r["Delta_v"], lw=1.0, label=label, **st)
+    axes[0, 0].set_ylabel("$\\Delta_h$ (m)")
+    axes[1, 0].set_ylabel("$\\Delta_v$ (m)")
+    axes[1, 0].set_xlabel("time (s)")
+    for ax in axes[:, 0]:
+        ax.grid(alpha=0.3)
+    axes[0, 0].legend(fontsize=8)
+    axes[0, 0].set_title(title or "look-ahead distances")
+    return fig
+
+
+def paper_figures(runs: Mapping, waypoints, title: str = "") -> dict[str, Figure]:
+    """All six panels: ``{panel name: Figure}`` with names from :data:`PANELS`."""
+    return {
+        "path3d": fig_path3d(runs, waypoints, title=f"{title}: 3-D path" if title else ""),
+        "planes": fig_planes(runs, waypoints, title=title),
+        "errors": fig_errors(runs, title=f"{title}: tracking errors" if title else ""),
+        "crab": fig_crab(runs, title=f"{title}: crab angles" if title else ""),
+        "commands": fig_commands(runs, title=f"{title}: commands" if title else ""),
+        "lookahead": fig_lookahead(runs, title=f"{title}: look-ahead" if title else ""),
+    }
+
+
+def save_figures(figs: Mapping[str, Figure], out_dir, prefix: str) -> list:
+    """Save figures as ``out_dir/<prefix>_<panel>.png`` and close them; return the paths."""
+    from pathlib import Path
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for name, fig in figs.items():
+        p = out / f"{prefix}_{name}.png"
+        fig.savefig(p, dpi=110)
+        plt.close(fig)
+        paths.append(p)
+    return paths
