@@ -1,6 +1,6 @@
 """Guidance laws behind one protocol (:mod:`auvguide.guidance.base`) and a registry by name.
 
-Importing this package registers the built-in laws.
+Importing this package registers the built-in laws (each module calls ``register`` on import).
 """
 
 from auvguide.guidance.base import (
@@ -13,6 +13,11 @@ from auvguide.guidance.base import (
     law_names,
     register,
 )
+
+# Built-in laws (import order = registration order; names never change meaning).
+from auvguide.guidance import los as _los  # noqa: E402,F401
+from auvguide.guidance import ilos as _ilos  # noqa: E402,F401
+from auvguide.guidance import alos as _alos  # noqa: E402,F401
 
 __all__ = [
     "CrabAngles",
