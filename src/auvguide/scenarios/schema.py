@@ -382,3 +382,67 @@ def law_params_from_table(law, table: Mapping[str, Any], path: str):
         raise ConfigError(f"{path}.{exc.field}", str(exc).split(": ", 1)[1]) from None
     except TypeError as exc:
         raise ConfigError(path, str(exc)) from None
+
+
+def _toml_value(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return f'"{v}"'
+    if isinstance(v, float):
+        return repr(v)
+    if isinstance(v, (tuple, list)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    return str(v)
+
+
+def example_toml(base: Scenario | None = None) -> str:
+    """A complete, commented scenario file generated from the schema (every key, its unit and meaning).
+
+    ``base`` supplies the values (default: ``paper/straight-v1``'s settings are not assumed; the schema's
+    defaults with the paper's straight waypoints are used).
+    """
+    if base is None:
+        base = Scenario(
+            scenario=ScenarioInfo(id="custom/example-v1", description="example: the paper's straight path"),
+            path=PathSpec(waypoints_ned_m=((0, 0, 0), (-5, 50, 2.5), (-25, 150, 25), (0, 240, 25), (25, 325, 12.5), (12.5, 450, 2.5), (5, 550, 7.5))),
+            laws=(),
+        )
+    lines = [
+        "# auvguide scenario file (TOML). Every key carries its unit in its name; angles in degrees here only.",
+        "# Run it with: auvguide run THIS_FILE --guidance afxtlos --seed 0 --out out/run",
+        "",
+        "# laws that `reproduce`-style studies run by default",
+        'laws = ["alos", "afxtlos", "tvld-afxtlos"]',
+        "",
+    ]
+
+    def section(obj, name: str) -> None:
+        subs = []
+        lines.append(f"[{name}]")
+        for f in fields(obj):
+            if "section" in f.metadata:
+                subs.append((getattr(obj, f.name), f"{name}.{f.name}", f.metadata.get("doc", "")))
+                continue
+            doc = f.metadata.get("doc", "")
+            lines.append(f"{f.name} = {_toml_value(getattr(obj, f.name))}" + (f"    # {doc}" if doc else ""))
+        lines.append("")
+        for sub_obj, sub_name, doc in subs:
+            if doc:
+                lines.append(f"# {doc}")
+            section(sub_obj, sub_name)
+
+    for f in fields(base):
+        if "section" in f.metadata:
+            section(getattr(base, f.name), f.name)
+    lines += [
+        "# Guidance gains: one table per law; keys are the law's parameter names (SI units, radians),",
+        "# or <name>_deg for angles in degrees. Omitted keys keep the law's defaults (the paper's table).",
+        "# `auvguide list` shows the laws; their parameters are documented in docs/guidance.md.",
+        "[guidance.afxtlos]",
+        "k1 = 1.0",
+        "k2 = 1.0",
+        "mu = 2.0",
+        "",
+    ]
+    return "\n".join(lines)

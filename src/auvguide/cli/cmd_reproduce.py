@@ -1,0 +1,46 @@
+"""``auvguide reproduce straight|curved [--seeds N] [--guidance NAME ...] --out DIR``."""
+
+from __future__ import annotations
+
+import sys
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "reproduce",
+        help="reproduce the paper's straight or curved experiment (three laws, N seeds, table + figures)",
+        description="Runs ALOS, AFxTLOS and TVLD-AFxTLOS (and any law given with --guidance) on the paper's "
+        "scenario over N disturbance seeds; writes results.json, results.md, the six figure panels and all traces.",
+    )
+    p.add_argument("experiment", choices=["straight", "curved"])
+    p.add_argument("--seeds", type=int, default=1, help="number of disturbance seeds (default 1)")
+    p.add_argument("--guidance", action="append", default=None, metavar="NAME", help="law to run in addition (repeatable)")
+    p.add_argument("--only", action="store_true", help="run only the laws given with --guidance")
+    p.add_argument("--out", required=True, help="output directory")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from auvguide.scenarios.catalogue import load_scenario
+    from auvguide.scenarios.reproduce import EXPERIMENTS, reproduce
+
+    laws = list(load_scenario(EXPERIMENTS[args.experiment]).laws)
+    if args.guidance:
+        laws = list(args.guidance) if args.only else laws + [g for g in args.guidance if g not in laws]
+    command = "auvguide " + " ".join(sys.argv[1:]) if sys.argv and sys.argv[0].endswith("auvguide") else ""
+    doc = reproduce(
+        args.experiment,
+        args.out,
+        seeds=args.seeds,
+        laws=laws,
+        progress=not args.no_progress,
+        command=command or f"auvguide reproduce {args.experiment} --seeds {args.seeds} --out {args.out}",
+    )
+    print(f"wrote {args.out}/results.json, results.md, figures and traces ({doc['wall_time_s']:.1f} s)")
+    for label, stats in doc["laws"].items():
+        ct = stats.get("rmse_cross_track_m", {}).get("mean", float("nan"))
+        vt = stats.get("rmse_vertical_track_m", {}).get("mean", float("nan"))
+        comp = stats.get("completed", {}).get("mean", float("nan"))
+        print(f"  {label:<14} RMSE y_e {ct:6.2f} m  RMSE z_e {vt:6.2f} m  completed {100 * comp:3.0f} %")
+    return 0

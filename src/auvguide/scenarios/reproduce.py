@@ -1,0 +1,244 @@
+"""``auvguide reproduce straight|curved``: the paper's simulation study, over N disturbance seeds.
+
+Writes into the output directory (everything is first written to a temporary sibling directory and moved
+into place at the end, so an error leaves no half-written output):
+
+* ``results.json``  ``{"scenario", "seeds", "laws": {label: {metric: {"mean", "std", "min", "max"}}}, ...}``
+* ``results.md``    our numbers beside the paper's, with the paper's relative reductions and orderings
+* ``<experiment>_<panel>.png``  the six panels of the paper's figure (seed 0, all laws overlaid)
+* ``traces/<label>_seed<k>.parquet``  every run's full trace (``auvguide plot DIR`` remakes the figures)
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Sequence
+
+import numpy as np
+
+from auvguide.core.errors import ConfigError
+from auvguide.scenarios.paper import PAPER_REDUCTIONS, PAPER_RESULTS
+
+EXPERIMENTS = {"straight": "paper/straight-v1", "curved": "paper/curved-v1"}
+
+#: Metrics shown in results.md (the paper's four first).
+TABLE_METRICS = (
+    ("rmse_cross_track_m", "RMSE y_e (m)"),
+    ("rmse_vertical_track_m", "RMSE z_e (m)"),
+    ("rmse_beta_deg", "RMSE beta (deg)"),
+    ("rmse_alpha_deg", "RMSE alpha (deg)"),
+    ("max_cross_track_m", "max |y_e| (m)"),
+    ("max_vertical_track_m", "max |z_e| (m)"),
+    ("t_complete_s", "t complete (s)"),
+)
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One line of the study: a label, the law, and overrides of the scenario (dotted keys)."""
+
+    label: str
+    law: str
+    overrides: tuple[tuple[str, float | str], ...] = ()
+
+
+def study_runs(experiment: str, laws: Sequence[str]) -> list[RunSpec]:
+    """The runs of an experiment: each law as configured; on the curve also ALOS at R = 8 m (as the paper did)."""
+    runs = [RunSpec(label=law, law=law) for law in laws]
+    if experiment == "curved" and "alos" in laws:
+        runs.insert(laws.index("alos") + 1, RunSpec(label="alos-R8", law="alos", overrides=(("switching.radius_m", 8.0),)))
+    return runs
+
+
+def _stats(values: list[float]) -> dict[str, float]:
+    arr = np.asarray(values, dtype=float)
+    finite = arr[np.isfinite(arr)]
+    if finite.size == 0:
+        return {"mean": math.nan, "std": math.nan, "min": math.nan, "max": math.nan, "n": 0}
+    return {
+        "mean": float(finite.mean()),
+        "std": float(finite.std(ddof=1)) if finite.size > 1 else 0.0,
+        "min": float(finite.min()),
+        "max": float(finite.max()),
+        "n": int(finite.size),
+    }
+
+
+def summarise(per_run: dict[str, list[dict[str, float]]]) -> dict[str, dict[str, dict[str, float]]]:
+    """Mean/std/min/max over seeds of every metric, per label."""
+    out = {}
+    for label, rows in per_run.items():
+        keys = sorted({k for r in rows for k in r})
+        out[label] = {k: _stats([r.get(k, math.nan) for r in rows]) for k in keys}
+    return out
+
+
+def _fmt(v: float, nd: int = 2) -> str:
+    return "n/a" if v is None or not math.isfinite(v) else f"{v:.{nd}f}"
+
+
+def orderings(experiment: str, summary: dict) -> list[tuple[str, bool | None, str]]:
+    """The paper's qualitative claims, checked on our numbers: (claim, holds?, evidence)."""
+    m = lambda label, key: summary.get(label, {}).get(key, {}).get("mean", math.nan)  # noqa: E731
+    base = "alos-R8" if experiment == "curved" and "alos-R8" in summary else "alos"
+    fx = [l for l in ("afxtlos", "tvld-afxtlos") if l in summary]
+    res = []
+    if base in summary and fx:
+        for key, name in (
+            ("rmse_cross_track_m", "cross-track RMSE"),
+            ("rmse_vertical_track_m", "vertical-track RMSE"),
+            ("rmse_beta_deg", "beta-estimate RMSE"),
+            ("rmse_alpha_deg", "alpha-estimate RMSE"),
+        ):
+            vals = {l: m(l, key) for l in fx}
+            ok = all(v < m(base, key) for v in vals.values())
+            ev = ", ".join(f"{l} {_fmt(v)}" for l, v in vals.items()) + f" vs {base} {_fmt(m(base, key))}"
+            res.append((f"fixed-time laws below ALOS in {name}", ok, ev))
+    if experiment == "curved" and "tvld-afxtlos" in summary:
+        others = [l for l in summary if l != "tvld-afxtlos"]
+        for key in ("rmse_cross_track_m", "rmse_vertical_track_m"):
+            ok = all(m("tvld-afxtlos", key) <= m(l, key) for l in others)
+            res.append((f"TVLD-AFxTLOS best on the curve in {key}", ok, ", ".join(f"{l} {_fmt(m(l, key))}" for l in summary)))
+    if experiment == "curved" and "alos" in summary:
+        frac = m("alos", "completed")
+        res.append(("ALOS fails to complete the curve at R = 4 m", frac < 1.0, f"ALOS (R = 4 m) completed in {_fmt(100 * frac, 0)} % of seeds"))
+    for label in summary:
+        frac = m(label, "completed")
+        if math.isfinite(frac) and frac < 1.0 and not (experiment == "curved" and label == "alos"):
+            res.append((f"{label} completes the path", False, f"completed in {_fmt(100 * frac, 0)} % of seeds"))
+    return res
+
+
+def results_markdown(experiment: str, scenario_id: str, seeds: int, summary: dict, wall_s: float, command: str) -> str:
+    """The side-by-side table: our mean +- std over seeds beside the paper's single-run numbers."""
+    paper = PAPER_RESULTS.get(experiment, {})
+    lines = [
+        f"# Reproduction of the paper's {experiment}-path experiment",
+        "",
+        f"Scenario `{scenario_id}`, {seeds} disturbance seed(s), made by `{command}` in {wall_s:.1f} s.",
+        "Ours: mean ± standard deviation over seeds (metrics over the span t = 0 to path completion; see docs/metrics.md).",
+        "Paper: the single runs reported in its text. `n/a`: the paper reports no number.",
+        "",
+        "| law | completed | " + " | ".join(f"{name} ours | paper" for _, name in TABLE_METRICS[:4]) + " | " + " | ".join(name for _, name in TABLE_METRICS[4:]) + " |",
+        "|---|---|" + "---|---|" * 4 + "---|" * len(TABLE_METRICS[4:]),
+    ]
+    for label, stats in summary.items():
+        comp = stats.get("completed", {}).get("mean", math.nan)
+        row = [f"`{label}`", f"{_fmt(100 * comp, 0)} %"]
+        for key, _ in TABLE_METRICS[:4]:
+            s = stats.get(key, {})
+            row.append(f"{_fmt(s.get('mean'))} ± {_fmt(s.get('std'))}")
+            row.append(_fmt(paper.get(label, {}).get(key)))
+        for key, _ in TABLE_METRICS[4:]:
+            row.append(_fmt(stats.get(key, {}).get("mean"), 1 if key.endswith("_s") else 2))
+        lines.append("| " + " | ".join(row) + " |")
+    lines += ["", "## Relative reductions", "", "| law vs baseline | metric | ours (%) | paper (%) |", "|---|---|---|---|"]
+    base = "alos-R8" if experiment == "curved" and "alos-R8" in summary else "alos"
+    for label in summary:
+        if label.startswith("alos"):
+            continue
+        for key, name in TABLE_METRICS[:4]:
+            b = summary.get(base, {}).get(key, {}).get("mean", math.nan)
+            v = summary[label].get(key, {}).get("mean", math.nan)
+            ours = 100.0 * (1.0 - v / b) if b and math.isfinite(b) and math.isfinite(v) else math.nan
+            p_red = PAPER_REDUCTIONS.get((experiment, label, base, key))
+            if p_red is None and label in paper and base in paper:
+                pb, pv = paper[base].get(key), paper[label].get(key)
+                p_red = 100.0 * (1.0 - pv / pb) if pb and pv is not None else None
+            lines.append(f"| {label} vs {base} | {name} | {_fmt(ours, 1)} | {_fmt(p_red, 2) if p_red is not None else 'n/a'} |")
+    lines += ["", "## The paper's orderings, checked on our numbers", ""]
+    for claim, ok, ev in orderings(experiment, summary):
+        mark = "holds" if ok else ("does not hold" if ok is not None else "not checked")
+        lines.append(f"- **{claim}**: {mark} ({ev})")
+    lines.append("")
+    return "\n".join(lines)
+
+
+def reproduce(
+    experiment: str,
+    out_dir: str | Path,
+    *,
+    seeds: int = 1,
+    laws: Sequence[str] | None = None,
+    progress: bool = True,
+    command: str = "",
+    simulate_case: Callable | None = None,
+) -> dict:
+    """Run the study and write its files into ``out_dir``; return the results.json content."""
+    from auvguide.metrics import compute_metrics
+    from auvguide.plotting.figures import paper_figures, save_figures
+    from auvguide.scenarios.catalogue import load_scenario
+    from auvguide.scenarios.runner import prepare_case, simulate_prepared
+
+    if experiment not in EXPERIMENTS:
+        raise ConfigError("experiment", f"must be one of {', '.join(EXPERIMENTS)}, got {experiment!r}")
+    if seeds < 1:
+        raise ConfigError("seeds", f"must be >= 1, got {seeds}")
+    scenario = load_scenario(EXPERIMENTS[experiment])
+    law_list = list(laws) if laws else list(scenario.laws)
+    runs = study_runs(experiment, law_list)
+    # Validate every case before anything is written (bad law names or gains fail here).
+    prepared = {r.label: prepare_case(scenario, r.law, dict(r.overrides)) for r in runs}
+
+    out = Path(out_dir)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
+    try:
+        (tmp / "traces").mkdir()
+        per_run: dict[str, list[dict[str, float]]] = {r.label: [] for r in runs}
+        first: dict = {}
+        t0 = time.perf_counter()
+        total = seeds * len(runs)
+        bar = None
+        if progress:
+            from tqdm import tqdm
+
+            bar = tqdm(total=total, desc=f"reproduce {experiment}", unit="run", leave=False)
+        for seed in range(seeds):
+            for r in runs:
+                result = simulate_prepared(prepared[r.label], seed) if simulate_case is None else simulate_case(prepared[r.label], seed)
+                metrics = compute_metrics(result)
+                per_run[r.label].append(metrics)
+                result.save(tmp / "traces" / f"{r.label}_seed{seed}.parquet")
+                if seed == 0:
+                    first[r.label] = result
+                if bar is not None:
+                    bar.update(1)
+                    bar.set_postfix_str(f"{r.label} seed {seed}")
+        if bar is not None:
+            bar.close()
+        wall = time.perf_counter() - t0
+        summary = summarise(per_run)
+        waypoints = prepared[runs[0].label].waypoints
+        np.savetxt(tmp / "waypoints.csv", waypoints, delimiter=",", header="x_m,y_m,z_m", comments="")
+        figs = paper_figures(first, waypoints, title=f"{experiment} path (seed 0)")
+        save_figures(figs, tmp, experiment)
+        doc = {
+            "scenario": scenario.id,
+            "experiment": experiment,
+            "seeds": seeds,
+            "laws": summary,
+            "runs": {label: [dict(m) for m in rows] for label, rows in per_run.items()},
+            "paper": PAPER_RESULTS.get(experiment, {}),
+            "orderings": [{"claim": c, "holds": ok, "evidence": ev} for c, ok, ev in orderings(experiment, summary)],
+            "wall_time_s": wall,
+        }
+        (tmp / "results.json").write_text(json.dumps(doc, indent=2, allow_nan=True) + "\n")
+        (tmp / "results.md").write_text(results_markdown(experiment, scenario.id, seeds, summary, wall, command or f"auvguide reproduce {experiment} --seeds {seeds}"))
+        out.mkdir(parents=True, exist_ok=True)
+        for item in tmp.iterdir():
+            dest = out / item.name
+            if dest.is_dir():
+                shutil.rmtree(dest)
+            elif dest.exists():
+                dest.unlink()
+            shutil.move(str(item), str(dest))
+        return doc
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
