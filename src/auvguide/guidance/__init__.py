@@ -18,6 +18,7 @@ from auvguide.guidance.base import (
 from auvguide.guidance import los as _los  # noqa: E402,F401
 from auvguide.guidance import ilos as _ilos  # noqa: E402,F401
 from auvguide.guidance import alos as _alos  # noqa: E402,F401
+from auvguide.guidance import fxtlos  # noqa: F401
 
 __all__ = [
     "CrabAngles",
