@@ -115,6 +115,8 @@ P_S_M = 98  # stern-plane moment sign (+1: -x_s Z_s as MSS HEAD; -1: +x_s Z_s pr
 P_MUNK = 99  # 1: keep the C_A entries MSS zeroes; 0: MSS
 P_N = 100  #: length of the kernel parameter vector
 
+#: ``mss_derivatives`` rejects 12-state x with |cos(theta)| below this (the kernel returns huge rates).
+COS_THETA_MIN = 1e-12
 #: State lengths accepted by the model.
 NX_EULER = 12
 NX_QUAT = 13
@@ -680,7 +682,7 @@ def validate_state(x) -> np.ndarray:
         raise ConfigError("x", f"state must have 12 or 13 entries, got {arr.size}")
     if not np.all(np.isfinite(arr)):
         raise ConfigError("x", "must be finite (no NaN/inf)")
-    if arr.size == NX_EULER and math.cos(arr[10]) == 0.0:
+    if arr.size == NX_EULER and abs(math.cos(arr[10])) < COS_THETA_MIN:
         raise ConfigError("x", "theta = +-90 deg: the Euler-angle kinematics are singular")
     if arr.size == NX_QUAT and not np.any(arr[9:13]):
         raise ConfigError("x", "quaternion [eta eps1 eps2 eps3] must not be zero")
