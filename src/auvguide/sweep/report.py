@@ -1,0 +1,264 @@
+"""Tables and plots of a sweep directory (``auvguide sweep-report DIR``).
+
+Written to ``DIR/report`` (or another directory):
+
+* ``summary_by_law.csv|md`` - per law and metric: n, mean, std, min, p5, p25, p50, p75, p95, max
+  over the ``ok`` runs, and the run counts per law (``runs_by_law.csv``);
+* ``summary_by_param.csv|md`` - the same statistics per law, varied parameter and parameter value
+  (parameters with more than 12 distinct values, e.g. random draws, are binned into 5 quantile bins);
+* ``best.csv|md`` - per law and metric, the parameter set with the best mean over its seeds (lowest,
+  except for metrics named ``completed*``: highest). Parameter sets with a failed run are ranked only
+  when no parameter set of that law ran without failures;
+* ``failures.csv`` - every failed run with its error (only when there are some);
+* ``box_<metric>.png`` - a box per law;
+* ``heatmap_<metric>.png`` - when exactly two parameters vary on a grid: the mean metric per cell,
+  one panel per law;
+* ``report.md`` - all the tables, linking the figures.
+
+Matplotlib is imported here lazily (``matplotlib.figure.Figure``, no pyplot, no backend switch).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from auvguide.sweep.store import METRIC_PREFIX, PARAM_PREFIX, load_results
+
+PERCENTILES = (5, 25, 50, 75, 95)
+MAX_DISTINCT = 12  # more distinct values than this: a continuous (random) parameter, binned
+N_BINS = 5
+
+
+@dataclass(frozen=True)
+class SweepReport:
+    """What :func:`sweep_report` wrote, and its main tables."""
+
+    out_dir: Path
+    files: list[Path]
+    n_runs: int
+    n_failed: int
+    summary_by_law: pd.DataFrame
+    summary_by_param: pd.DataFrame
+    best: pd.DataFrame
+    heatmap_params: tuple[str, ...] = field(default=())
+
+
+def higher_is_better(metric: str) -> bool:
+    """Whether a larger value of ``metric`` is better (``completed*``); every other metric: lower."""
+    return metric.startswith("completed")
+
+
+def _stats(values: pd.Series) -> dict[str, float]:
+    v = values.dropna().to_numpy(dtype=float)
+    out = {"n": float(v.size)}
+    if v.size == 0:
+        out.update({k: math.nan for k in ("mean", "std", "min", *(f"p{p}" for p in PERCENTILES), "max")})
+        return out
+    out["mean"] = float(v.mean())
+    out["std"] = float(v.std(ddof=1)) if v.size > 1 else math.nan
+    out["min"] = float(v.min())
+    for p, q in zip(PERCENTILES, np.percentile(v, PERCENTILES)):
+        out[f"p{p}"] = float(q)
+    out["max"] = float(v.max())
+    return out
+
+
+def _short(column: str) -> str:
+    for prefix in (METRIC_PREFIX, PARAM_PREFIX):
+        if column.startswith(prefix):
+            return column[len(prefix):]
+    return column
+
+
+def _fmt(value) -> str:
+    if isinstance(value, (float, np.floating)):
+        if math.isnan(value):
+            return ""
+        return f"{value:.4g}"
+    return str(value)
+
+
+def markdown_table(df: pd.DataFrame) -> str:
+    """A GitHub-flavoured Markdown table (numbers to 4 significant digits)."""
+    cols = [str(c) for c in df.columns]
+    lines = ["| " + " | ".join(cols) + " |", "|" + "|".join("---" for _ in cols) + "|"]
+    for row in df.itertuples(index=False):
+        lines.append("| " + " | ".join(_fmt(v).replace("|", "\\|") for v in row) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def _value_groups(series: pd.Series) -> pd.Series:
+    """Grid values as they are; a continuous parameter as quantile-bin labels."""
+    if series.nunique() <= MAX_DISTINCT:
+        return series
+    bins = pd.qcut(series, q=N_BINS, duplicates="drop")
+    return bins.astype(str)
+
+
+def _best(ok: pd.DataFrame, df: pd.DataFrame, params: list[str], metrics: list[str]) -> pd.DataFrame:
+    rows = []
+    keys = ["law"] + params
+    failed_sets = df[df["status"] == "failed"].groupby(keys, dropna=False).size() if params else None
+    for law, sub in ok.groupby("law", sort=True):
+        for m in metrics:
+            if params:
+                g = sub.groupby(params, dropna=False)[m].agg(["mean", "std", "count"]).dropna(subset=["mean"])
+            else:
+                vals = sub[m].dropna()
+                g = pd.DataFrame({"mean": [vals.mean()], "std": [vals.std()], "count": [vals.size]}).dropna(subset=["mean"])
+            if g.empty:
+                continue
+            if params:
+                fails = [int(failed_sets.get((law, *(idx if isinstance(idx, tuple) else (idx,))), 0))
+                         for idx in g.index]
+            else:
+                fails = [int((df[(df["law"] == law)]["status"] == "failed").sum())]
+            g = g.assign(n_failed=fails)
+            clean = g[g["n_failed"] == 0]
+            pool = clean if not clean.empty else g
+            idx = pool["mean"].idxmax() if higher_is_better(_short(m)) else pool["mean"].idxmin()
+            best = pool.loc[idx]
+            row = {"law": law, "metric": _short(m), "goal": "max" if higher_is_better(_short(m)) else "min",
+                   "mean": float(best["mean"]), "std": float(best["std"]), "n_ok": int(best["count"]),
+                   "n_failed": int(best["n_failed"])}
+            if params:
+                values = idx if isinstance(idx, tuple) else (idx,)
+                row.update({_short(p): float(v) for p, v in zip(params, values)})
+            rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def _heatmap_params(df: pd.DataFrame, varied: list[str]) -> tuple[str, ...]:
+    if len(varied) != 2 or any(df[p].nunique() > MAX_DISTINCT for p in varied):
+        return ()
+    return tuple(varied)
+
+
+def _safe(name: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", name)
+
+
+def _box_plot(ok: pd.DataFrame, metric: str, laws: list[str], path: Path) -> None:
+    from matplotlib.figure import Figure
+
+    data = [ok.loc[ok["law"] == law, metric].dropna().to_numpy() for law in laws]
+    keep = [(law, d) for law, d in zip(laws, data) if d.size]
+    fig = Figure(figsize=(1.6 + 1.3 * max(1, len(keep)), 3.6), layout="constrained")
+    ax = fig.add_subplot()
+    if keep:
+        ax.boxplot([d for _, d in keep], tick_labels=[law for law, _ in keep])
+    ax.set_ylabel(_short(metric))
+    ax.set_title(f"{_short(metric)} per law ({sum(d.size for _, d in keep)} ok runs)")
+    ax.grid(True, axis="y", alpha=0.3)
+    fig.savefig(path, dpi=100)
+
+
+def _heatmap(ok: pd.DataFrame, metric: str, laws: list[str], pair: tuple[str, str], all_df: pd.DataFrame,
+             path: Path) -> None:
+    from matplotlib.figure import Figure
+
+    px, py = pair
+    xs = np.sort(all_df[px].dropna().unique())
+    ys = np.sort(all_df[py].dropna().unique())
+    fig = Figure(figsize=(0.6 + 4.2 * len(laws), 3.8), layout="constrained")
+    axes = fig.subplots(1, len(laws), squeeze=False)[0]
+    for ax, law in zip(axes, laws):
+        sub = ok[ok["law"] == law]
+        table = sub.groupby([py, px])[metric].mean().unstack(px).reindex(index=ys, columns=xs)
+        grid = table.to_numpy(dtype=float)
+        im = ax.imshow(grid, origin="lower", aspect="auto", cmap="viridis_r" if not higher_is_better(_short(metric)) else "viridis")
+        ax.set_xticks(range(len(xs)), [_fmt(float(v)) for v in xs])
+        ax.set_yticks(range(len(ys)), [_fmt(float(v)) for v in ys])
+        ax.set_xlabel(_short(px))
+        ax.set_ylabel(_short(py))
+        ax.set_title(law)
+        for (i, j), v in np.ndenumerate(grid):
+            ax.text(j, i, _fmt(float(v)) if np.isfinite(v) else "n/a", ha="center", va="center", fontsize=7,
+                    color="white")
+        fig.colorbar(im, ax=ax, shrink=0.85)
+    fig.suptitle(f"mean {_short(metric)} over seeds")
+    fig.savefig(path, dpi=100)
+
+
+def sweep_report(sweep_dir: str | Path, out_dir: str | Path | None = None) -> SweepReport:
+    """Write the report of ``sweep_dir`` (see the module docstring) and return what was written."""
+    df = load_results(sweep_dir)
+    out = Path(out_dir) if out_dir is not None else Path(sweep_dir) / "report"
+    out.mkdir(parents=True, exist_ok=True)
+    params = [c for c in df.columns if c.startswith(PARAM_PREFIX)]
+    metrics = [c for c in df.columns if c.startswith(METRIC_PREFIX)]
+    varied = [p for p in params if df[p].nunique(dropna=True) > 1]
+    laws = sorted(df["law"].unique())
+    ok = df[df["status"] == "ok"]
+    files: list[Path] = []
+
+    def write(name: str, table: pd.DataFrame) -> str:
+        table.to_csv(out / f"{name}.csv", index=False)
+        md = markdown_table(table)
+        (out / f"{name}.md").write_text(md, encoding="utf-8")
+        files.extend([out / f"{name}.csv", out / f"{name}.md"])
+        return md
+
+    counts = (df.groupby("law")["status"].value_counts().unstack(fill_value=0)
+              .reindex(columns=["ok", "failed"], fill_value=0).reset_index())
+    counts.insert(1, "runs", counts["ok"] + counts["failed"])
+    counts.to_csv(out / "runs_by_law.csv", index=False)
+    files.append(out / "runs_by_law.csv")
+
+    by_law = pd.DataFrame([{"law": law, "metric": _short(m), **_stats(ok.loc[ok["law"] == law, m])}
+                           for law in laws for m in metrics])
+    md_law = write("summary_by_law", by_law)
+
+    rows = []
+    for law in laws:
+        sub = ok[ok["law"] == law]
+        for p in varied:
+            groups = _value_groups(df[p]).loc[sub.index]
+            for value, idx in sub.groupby(groups, sort=True).groups.items():
+                for m in metrics:
+                    rows.append({"law": law, "param": _short(p), "value": value, "metric": _short(m),
+                                 **{k: v for k, v in _stats(sub.loc[idx, m]).items()
+                                    if k in ("n", "mean", "std", "p5", "p50", "p95")}})
+    by_param = pd.DataFrame(rows, columns=["law", "param", "value", "metric", "n", "mean", "std", "p5", "p50", "p95"])
+    md_param = write("summary_by_param", by_param)
+
+    best = _best(ok, df, varied, metrics)
+    md_best = write("best", best)
+
+    failed = df[df["status"] == "failed"]
+    if not failed.empty:
+        cols = ["run_id", "law", "seed", *varied, "error"]
+        failed[cols].rename(columns=_short).to_csv(out / "failures.csv", index=False)
+        files.append(out / "failures.csv")
+
+    figures = []
+    for m in metrics:
+        path = out / f"box_{_safe(_short(m))}.png"
+        _box_plot(ok, m, laws, path)
+        figures.append(path)
+    pair = _heatmap_params(df, varied)
+    if pair:
+        for m in metrics:
+            path = out / f"heatmap_{_safe(_short(m))}.png"
+            _heatmap(ok, m, laws, pair, df, path)
+            figures.append(path)
+    files.extend(figures)
+
+    lines = [f"# Sweep report: {Path(sweep_dir).resolve().name}", "",
+             f"{len(df)} runs, {len(failed)} failed. Statistics over the ok runs.", "",
+             "## Runs per law", "", markdown_table(counts),
+             "## Metrics per law", "", md_law,
+             "## Best parameter set per metric", "", md_best if not best.empty else "(no ok runs)\n"]
+    if varied:
+        lines += ["## Metrics per parameter value", "", md_param]
+    lines += ["## Figures", ""] + [f"![{p.stem}]({p.name})" for p in figures] + [""]
+    (out / "report.md").write_text("\n".join(lines), encoding="utf-8")
+    files.append(out / "report.md")
+    return SweepReport(out_dir=out, files=files, n_runs=len(df), n_failed=len(failed), summary_by_law=by_law,
+                       summary_by_param=by_param, best=best, heatmap_params=pair)

@@ -1,0 +1,189 @@
+"""The results directory of a sweep: a Parquet dataset written as runs finish.
+
+Layout of ``DIR``::
+
+    DIR/sweep.json              manifest: the spec, the scenario digest, the task, the run count
+    DIR/runs/part-*.parquet     one row per finished run; each part written to a hidden temporary
+                                file and renamed into place (atomic), so a killed sweep leaves only
+                                whole parts and loses at most the runs not yet flushed
+    DIR/.lock                   held (``flock``) by the sweep writing to DIR
+
+Columns: ``run_id``, ``law``, ``seed``, ``param.<dotted path>`` (float64) for every override,
+``metric.<name>`` (float64) for every metric a task returned, ``status`` (``ok``/``failed``),
+``error`` (text or null), ``wall_time_s`` (the task call), ``worker`` (host:pid).
+Parts written at different times may hold different metric columns (a part of failed runs has
+none): read the dataset with :func:`load_results`, which unifies them.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any, Iterable, Mapping
+
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from auvguide.core.errors import AuvguideError, ConfigError
+
+PARAM_PREFIX = "param."
+METRIC_PREFIX = "metric."
+FIXED_COLUMNS = ("run_id", "law", "seed")
+TAIL_COLUMNS = ("status", "error", "wall_time_s", "worker")
+_TYPES = {
+    "run_id": pa.string(),
+    "law": pa.string(),
+    "seed": pa.int64(),
+    "status": pa.string(),
+    "error": pa.string(),
+    "wall_time_s": pa.float64(),
+    "worker": pa.string(),
+}
+MANIFEST = "sweep.json"
+FORMAT_VERSION = 1
+
+
+def flatten(record: Mapping[str, Any]) -> dict[str, Any]:
+    """A worker record (nested params/metrics) as one flat row."""
+    row = {k: record[k] for k in FIXED_COLUMNS}
+    row.update({PARAM_PREFIX + k: float(v) for k, v in record["params"].items()})
+    row.update({METRIC_PREFIX + k: float(v) for k, v in record["metrics"].items()})
+    row.update({k: record[k] for k in TAIL_COLUMNS})
+    return row
+
+
+def _ordered(columns: Iterable[str]) -> list[str]:
+    cols = set(columns)
+    params = sorted(c for c in cols if c.startswith(PARAM_PREFIX))
+    metrics = sorted(c for c in cols if c.startswith(METRIC_PREFIX))
+    return [c for c in FIXED_COLUMNS if c in cols] + params + metrics + [c for c in TAIL_COLUMNS if c in cols]
+
+
+def records_table(records: list[Mapping[str, Any]]) -> pa.Table:
+    """Records as an Arrow table with the fixed column types (params and metrics float64)."""
+    rows = [flatten(r) for r in records]
+    names = _ordered({k for row in rows for k in row})
+    arrays = [pa.array([row.get(name) for row in rows], type=_TYPES.get(name, pa.float64())) for name in names]
+    return pa.Table.from_arrays(arrays, names=names)
+
+
+class ResultStore:
+    """Reads and appends the Parquet parts of one sweep directory."""
+
+    def __init__(self, root: str | Path):
+        self.root = Path(root)
+        self.runs_dir = self.root / "runs"
+        self._seq = 0
+        self._lock_fh = None
+        self._stamp = f"{datetime.now(timezone.utc):%Y%m%dT%H%M%S}-{os.getpid()}"
+
+    # -- parts ---------------------------------------------------------------------------------
+    def parts(self) -> list[Path]:
+        if not self.runs_dir.is_dir():
+            return []
+        return sorted(p for p in self.runs_dir.glob("part-*.parquet"))
+
+    def has_results(self) -> bool:
+        return bool(self.parts())
+
+    def finished_ids(self) -> set[str]:
+        """Run ids already written (ok or failed)."""
+        ids: set[str] = set()
+        for p in self.parts():
+            ids.update(pq.read_table(p, columns=["run_id"]).column("run_id").to_pylist())
+        return ids
+
+    def write(self, records: list[Mapping[str, Any]]) -> Path | None:
+        """Write one part atomically (temporary file, fsync, rename); None for no records."""
+        if not records:
+            return None
+        self.runs_dir.mkdir(parents=True, exist_ok=True)
+        self._seq += 1
+        final = self.runs_dir / f"part-{self._stamp}-{self._seq:06d}.parquet"
+        tmp = self.runs_dir / f".{final.name}.tmp"
+        table = records_table(records)
+        with open(tmp, "wb") as fh:
+            pq.write_table(table, fh)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, final)
+        return final
+
+    def remove_temporaries(self) -> int:
+        """Delete leftovers of parts that were being written when a sweep was killed."""
+        n = 0
+        if self.runs_dir.is_dir():
+            for p in self.runs_dir.glob(".part-*.tmp"):
+                p.unlink(missing_ok=True)
+                n += 1
+        return n
+
+    # -- manifest ------------------------------------------------------------------------------
+    def read_manifest(self) -> dict[str, Any] | None:
+        path = self.root / MANIFEST
+        if not path.exists():
+            return None
+        return json.loads(path.read_text(encoding="utf-8"))
+
+    def write_manifest(self, manifest: Mapping[str, Any]) -> None:
+        self.root.mkdir(parents=True, exist_ok=True)
+        path = self.root / MANIFEST
+        tmp = self.root / f".{MANIFEST}.tmp"
+        tmp.write_text(json.dumps(manifest, indent=2, sort_keys=True, default=str) + "\n", encoding="utf-8")
+        os.replace(tmp, path)
+
+    # -- lock ----------------------------------------------------------------------------------
+    def lock(self) -> None:
+        """Take the directory's writer lock (released by :meth:`unlock` or when the process dies)."""
+        self.root.mkdir(parents=True, exist_ok=True)
+        fh = open(self.root / ".lock", "a+")
+        try:
+            import fcntl
+        except ImportError:  # pragma: no cover - Windows: no lock
+            self._lock_fh = fh
+            return
+        try:
+            fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            fh.close()
+            raise AuvguideError(f"another sweep is writing to {self.root}") from None
+        self._lock_fh = fh
+
+    def unlock(self) -> None:
+        if self._lock_fh is not None:
+            self._lock_fh.close()
+            self._lock_fh = None
+
+
+def load_results(root: str | Path) -> pd.DataFrame:
+    """Every row of a sweep directory (or of its ``runs`` folder) as one DataFrame.
+
+    Parts are read in name order and unified (a column missing in a part is null there). Columns are
+    ordered run_id, law, seed, params, metrics, status, error, wall_time_s, worker.
+    """
+    root = Path(root)
+    store = ResultStore(root.parent if root.name == "runs" and not (root / "runs").is_dir() else root)
+    parts = store.parts()
+    if not parts:
+        if not store.root.exists():
+            raise ConfigError("DIR", f"no such sweep directory: {store.root}")
+        raise ConfigError("DIR", f"{store.root} holds no sweep results (no runs/part-*.parquet)")
+    table = pa.concat_tables([pq.read_table(p) for p in parts], promote_options="default")
+    df = table.to_pandas()
+    return df[_ordered(df.columns)]
+
+
+def manifest_for(spec_manifest: Mapping[str, Any], n_runs: int) -> dict[str, Any]:
+    from auvguide import __version__
+
+    return {
+        "format": FORMAT_VERSION,
+        "auvguide": __version__,
+        "updated": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "n_runs": n_runs,
+        "spec": dict(spec_manifest),
+    }
+
