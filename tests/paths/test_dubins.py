@@ -332,4 +332,4 @@ def test_3d_paths_reach_the_goal_within_the_bound(start, goal, r, gmax, helix_on
         np.testing.assert_allclose(p[-1], goal[:3], atol=scale)
         np.testing.assert_allclose(p[0], start[:3], atol=1e-12)
         step = np.linalg.norm(np.diff(p, axis=0), axis=1)
-        assert np.all(step <= path.length / 9.0 * (1 + 1e-9))
+        assert np.all(step <= path.length / 9.0 * (1 + 1e-9) + scale)

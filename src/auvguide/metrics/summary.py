@@ -1,0 +1,227 @@
+"""``compute_metrics``: the metric dictionary of one run, over a stated time span.
+
+Reads the ``SimulationResult`` channel names fixed in ``docs/architecture.md`` through
+``channels[name]`` only, so any mapping of name -> 1-D array works (a ``dict``, a
+``SimulationResult``, a ``pandas.DataFrame``). Spans and keys are documented in ``docs/metrics.md``.
+
+Completion: the path is completed at the first sample where ``k_active`` reaches the last waypoint
+index ``n_waypoints - 1`` (the vehicle is on the extension past the last waypoint). A run that never
+gets there is reported with ``completed = 0.0`` and its metrics count up to its last sample
+(``span_end_s = t_end_s``); it must not be averaged silently with completed runs.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Mapping
+
+import numpy as np
+
+from auvguide.core.errors import ConfigError
+from auvguide.metrics.signals import (
+    angle_rmse_deg,
+    mae,
+    max_abs,
+    rms,
+    rms_rate,
+    rmse,
+    settling_time,
+    total_variation,
+)
+
+SPAN_ENDS = ("complete", "run")
+
+
+@dataclass(frozen=True)
+class Span:
+    """Which samples the metrics count.
+
+    * ``start`` (s): first time counted; samples with ``t >= start``. Use it to exclude a start-up
+      transient (default 0: the whole run from t = 0).
+    * ``end``: ``"complete"`` (default) counts up to the last sample *before* the path is completed,
+      i.e. the samples on the path's own segments, or to the run's end if it never completes;
+      ``"run"`` counts every sample to the run's end (the extension past the last waypoint too).
+    """
+
+    start: float = 0.0
+    end: str = "complete"
+
+    def __post_init__(self):
+        try:
+            s = float(self.start)
+        except (TypeError, ValueError):
+            raise ConfigError("span.start", f"must be a number, got {self.start!r}") from None
+        if not math.isfinite(s):
+            raise ConfigError("span.start", f"must be finite, got {self.start!r}")
+        object.__setattr__(self, "start", s)
+        if self.end not in SPAN_ENDS:
+            raise ConfigError("span.end", f"must be one of {SPAN_ENDS}, got {self.end!r}")
+
+
+# Keys of the dictionary, in a stable order (sweeps build tables from it).
+STATUS_KEYS = ("completed", "t_complete_s", "t_end_s", "span_start_s", "span_end_s", "n_samples")
+TRACK_KEYS = (
+    "rmse_cross_track_m",
+    "rmse_vertical_track_m",
+    "mae_cross_track_m",
+    "mae_vertical_track_m",
+    "max_cross_track_m",
+    "max_vertical_track_m",
+    "settling_time_cross_track_s",
+    "settling_time_vertical_track_s",
+)
+CRAB_KEYS = ("rmse_beta_deg", "rmse_alpha_deg")
+EFFORT_KEYS = (
+    "tv_psi_d_rad",
+    "tv_theta_d_rad",
+    "tv_delta_r_rad",
+    "tv_delta_s_rad",
+    "rms_theta_d_rad",
+    "rms_delta_r_rad",
+    "rms_delta_s_rad",
+    "rms_rate_psi_d_rad_s",
+    "rms_rate_theta_d_rad_s",
+)
+METRIC_KEYS = STATUS_KEYS + TRACK_KEYS + CRAB_KEYS + EFFORT_KEYS
+
+
+class _Missing(Exception):
+    pass
+
+
+def _channel(channels: Mapping[str, Any], name: str, n: int | None) -> np.ndarray:
+    try:
+        raw = channels[name]
+    except (KeyError, IndexError, AttributeError):
+        raise _Missing(name) from None
+    a = np.asarray(raw, dtype=float)
+    if a.ndim != 1:
+        raise ConfigError(f"channels[{name!r}]", f"must be 1-D, got shape {a.shape}")
+    if n is not None and a.size != n:
+        raise ConfigError(f"channels[{name!r}]", f"has {a.size} samples, 't' has {n}")
+    return a
+
+
+def completion_index(k_active, n_waypoints: int) -> int | None:
+    """Index of the first sample with ``k_active >= n_waypoints - 1`` (path completed), else None."""
+    k = np.asarray(k_active, dtype=float)
+    hit = np.flatnonzero(k >= (n_waypoints - 1) - 0.5)  # k_active is an integer stored as float
+    return int(hit[0]) if hit.size else None
+
+
+def compute_metrics(
+    channels: Mapping[str, Any],
+    *,
+    n_waypoints: int,
+    span: Span | None = None,
+    settling_threshold: float = 1.0,
+) -> dict[str, float]:
+    """Metrics of one run as ``{key: float}`` with the keys of :data:`METRIC_KEYS`.
+
+    ``channels``: mapping name -> 1-D array with at least ``t`` and ``k_active``.
+    ``n_waypoints``: number of waypoints of the path the run followed (completion = ``k_active``
+    reaching ``n_waypoints - 1``). ``span``: which samples count (:class:`Span`, default the whole
+    run up to completion). ``settling_threshold`` (m): threshold of the settling times.
+
+    A metric whose channels are missing is NaN (keys are always present). ``completed`` is 1.0 or
+    0.0; ``t_complete_s`` is NaN for a run that never completes.
+    """
+    span = Span() if span is None else span
+    if not isinstance(span, Span):
+        raise ConfigError("span", f"must be a Span, got {type(span).__name__}")
+    if isinstance(n_waypoints, bool) or not isinstance(n_waypoints, (int, np.integer)) or n_waypoints < 2:
+        raise ConfigError("n_waypoints", f"must be an integer >= 2, got {n_waypoints!r}")
+    thr = float(settling_threshold)
+    if not (math.isfinite(thr) and thr > 0.0):
+        raise ConfigError("settling_threshold", f"must be finite and > 0, got {settling_threshold!r}")
+
+    try:
+        t = _channel(channels, "t", None)
+        k_active = _channel(channels, "k_active", t.size)
+    except _Missing as m:
+        raise ConfigError("channels", f"missing required channel {m.args[0]!r}") from None
+    if t.size == 0:
+        raise ConfigError("channels['t']", "is empty")
+    if t.size > 1 and not np.all(np.diff(t) > 0):
+        raise ConfigError("channels['t']", "must be strictly increasing")
+
+    i_c = completion_index(k_active, int(n_waypoints))
+    completed = i_c is not None
+    t_complete = float(t[i_c]) if completed else math.nan
+
+    stop = t.size  # exclusive index
+    if span.end == "complete" and completed:
+        stop = i_c  # the samples before the first one on the extension
+    mask = np.zeros(t.size, dtype=bool)
+    mask[:stop] = True
+    mask &= t >= span.start
+    idx = np.flatnonzero(mask)
+    if idx.size == 0:
+        raise ConfigError(
+            "span",
+            f"selects no samples (start {span.start} s, run {t[0]}..{t[-1]} s, completion {t_complete} s)",
+        )
+
+    out: dict[str, float] = {k: math.nan for k in METRIC_KEYS}
+    out.update(
+        completed=1.0 if completed else 0.0,
+        t_complete_s=t_complete,
+        t_end_s=float(t[-1]),
+        span_start_s=float(t[idx[0]]),
+        span_end_s=float(t[idx[-1]]),
+        n_samples=float(idx.size),
+    )
+    ts = t[idx]
+
+    def get(name):
+        return _channel(channels, name, t.size)[idx]
+
+    def fill(fn):
+        try:
+            fn()
+        except _Missing:
+            pass
+
+    def track(name, label):
+        e = get(name)
+        out[f"rmse_{label}_m"] = rmse(e)
+        out[f"mae_{label}_m"] = mae(e)
+        out[f"max_{label}_m"] = max_abs(e)
+        out[f"settling_time_{label}_s"] = settling_time(ts, e, thr)
+
+    fill(lambda: track("y_e", "cross_track"))
+    fill(lambda: track("z_e", "vertical_track"))
+
+    def crab(est, true):
+        out[f"rmse_{true}_deg"] = angle_rmse_deg(get(est), get(true))
+
+    fill(lambda: crab("beta_hat", "beta"))
+    fill(lambda: crab("alpha_hat", "alpha"))
+
+    def yaw():
+        psi_d = get("psi_d")
+        out["tv_psi_d_rad"] = total_variation(psi_d, angular=True)
+        if idx.size >= 2:
+            out["rms_rate_psi_d_rad_s"] = rms_rate(ts, psi_d, angular=True)
+
+    def pitch():
+        theta_d = get("theta_d")
+        out["tv_theta_d_rad"] = total_variation(theta_d)
+        out["rms_theta_d_rad"] = rms(theta_d)
+        if idx.size >= 2:
+            out["rms_rate_theta_d_rad_s"] = rms_rate(ts, theta_d)
+
+    def fin(name):
+        x = get(name)
+        out[f"tv_{name}_rad"] = total_variation(x)
+        out[f"rms_{name}_rad"] = rms(x)
+
+    fill(yaw)
+    fill(pitch)
+    fill(lambda: fin("delta_r"))
+    fill(lambda: fin("delta_s"))
+    return out
+
+
+__all__ = ["Span", "compute_metrics", "completion_index", "METRIC_KEYS", "SPAN_ENDS"]
