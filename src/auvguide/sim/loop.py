@@ -1,0 +1,720 @@
+"""The multi-rate closed loop: REMUS 100 + autopilots + guidance + waypoint switching.
+
+Two layers:
+
+* :func:`closed_loop_kernel`, one compiled function (numba; interpreted under ``AUVGUIDE_NO_JIT=1``)
+  that takes the guidance law's kernel as a first-class function argument (numba specialises and
+  caches the loop once per law) and runs the whole simulation with preallocated recording.
+* :func:`simulate`, the Python driver: validates the frozen configs (:class:`SimConfig`,
+  :class:`~auvguide.control.AutopilotConfig`, the switching policy, the current model), samples the
+  current on the simulation grid *before* the run, calls the kernel and wraps the recorded arrays in
+  a :class:`~auvguide.sim.result.SimulationResult`.
+
+Time grid and rates (integer ticks, never float comparisons): tick ``i`` is ``t_i = i h``; the
+loop computes the commands at ticks ``i = 0 .. n_ticks - 1`` (``n_ticks = round(t_max / h) + 1``,
+as MSS's ``t = 0:h:T_final``) and integrates the plant over ``[t_i, t_i + h)`` with inputs and
+current held (zero-order hold). Guidance runs when ``i % guidance_every == 0`` with
+``dt = guidance_every h``; the observers, autopilots and propeller when ``i % autopilot_every == 0``
+with ``dt = autopilot_every h``. Row ``j`` of the record is tick ``j record_every``: the state at
+``t_i`` and the commands applied over ``[t_i, t_i + h)``.
+
+Order of operations at a tick (``order="sampled"``, the default)::
+
+    1. measure x_i (Euler angles from the quaternion in 13-state runs); true crab angles alpha, beta
+    2. guidance tick: switch_kernel -> k, segment_kernel, law kernel -> psi_d, theta_d, diagnostics
+    3. autopilot tick: LOS observers (if enabled) update with the latest command and their *updated*
+       angles become psi_ref/theta_ref (without an observer psi_ref = psi_d); desired rates;
+       heading and pitch laws -> delta_r, delta_s; their integrals += dt wrap(angle - ref);
+       propeller update
+    4. plant step with ui = [delta_r, -s delta_s, n] (s = the model's stern-plane input sign, MSS: +1)
+    5. stop events: divergence (non-finite state, speed, pitch, track error), path completion + run-on
+
+``order="mss"`` replays MSS ``SIMremus100`` method 4 (``shared/reference/mss/README.md``, "Order of
+operations in step i")::
+
+    1. measure; 2. rudder from psi_ref, r_ref of the previous step (SMC integral updated with that
+    psi_ref); 3. stern plane from theta_ref, theta_int; 4. guidance (ALOS3D with MSS switching);
+    5. observers update (their outputs become next step's references; r_d clipped);
+    6. (current from the pre-sampled arrays); 7. propeller ramp; 8. ui = [delta_r, -delta_s, n];
+    9. plant step; 10. theta_int += h wrap(theta_i - theta_ref_updated)  (MSS uses the updated theta_d)
+
+Config vector (``cfg``, layout ``CFG_*``), status codes ``STATUS_*`` and channel order
+:data:`auvguide.sim.result.CHANNELS` are the kernel's interface.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+
+from auvguide.control.autopilot import AutopilotConfig
+from auvguide.control.heading import heading_kernel
+from auvguide.control.observer import los_observer_kernel
+from auvguide.control.pitch import pitch_pid_kernel
+from auvguide.control.propeller import propeller_kernel
+from auvguide.core.angles import wrap_scalar
+from auvguide.core.errors import ConfigError
+from auvguide.core.jit import njit
+from auvguide.guidance.base import DIAG_N, STATE_N, GuidanceLaw, get_law
+from auvguide.paths.segment import SEG_N
+from auvguide.paths.switching import MssAcceptanceSphere, SwitchingPolicy, switch_kernel
+from auvguide.paths.waypoints import Waypoints, segment_kernel
+from auvguide.sim.integrators import METHODS, WORK_N, step_kernel
+from auvguide.sim.result import CH, CHANNELS, N_CH, SimulationResult
+from auvguide.vehicles.crab import crab_angles_kernel
+from auvguide.vehicles.remus100 import P_S_IN, Remus100Params
+
+# ----------------------------------------------------------------------------------------------
+# kernel interface
+
+CFG_H = 0  # base step h (s)
+CFG_N_TICKS = 1  # number of ticks (max)
+CFG_G_EVERY = 2  # guidance every n ticks
+CFG_A_EVERY = 3  # autopilots every n ticks
+CFG_REC_EVERY = 4  # record every n ticks
+CFG_METHOD = 5  # integrator: sim.integrators METHOD_*
+CFG_ORDER = 6  # 0 sampled, 1 MSS
+CFG_RUN_ON = 7  # ticks to run after completion (< 0: do not stop on completion)
+CFG_OBS_PSI = 8  # 1: yaw LOS observer on
+CFG_OBS_THETA = 9  # 1: pitch LOS observer on
+CFG_RATE_SRC = 10  # desired rate: 0 observer, 1 difference, 2 zero
+CFG_CRAB = 11  # 1: pass the true crab angles to the law, 0: NaN
+CFG_DIV_SPEED = 12  # divergence: |[u v w]| above (m/s)
+CFG_DIV_PITCH = 13  # divergence: |theta| above (rad)
+CFG_DIV_TRACK = 14  # divergence: |y_e| or |z_e| above (m)
+CFG_PSI0 = 15  # initial yaw reference (rad)
+CFG_THETA0 = 16  # initial pitch reference (rad)
+CFG_N0 = 17  # initial propeller command (rpm)
+CFG_N = 18
+
+ORDERS = {"sampled": 0, "mss": 1}
+RATE_SOURCES = {"observer": 0, "difference": 1, "zero": 2}
+
+STATUS_TIMEOUT = 0
+STATUS_COMPLETED = 1
+STATUS_DIVERGED = 2
+STATUS_NAMES = {STATUS_TIMEOUT: "timeout", STATUS_COMPLETED: "completed", STATUS_DIVERGED: "diverged"}
+
+INFO_STATUS = 0
+INFO_T_COMPLETE = 1
+INFO_TICKS = 2  # plant steps taken
+INFO_T_END = 3  # time of the last tick computed
+INFO_K = 4  # final active segment
+INFO_N_REC = 5  # rows recorded
+INFO_DIVERGE_REASON = 6  # 0 none, 1 non-finite, 2 speed, 3 pitch, 4 track error
+INFO_N = 7
+
+DIVERGE_REASONS = {0: "", 1: "non-finite state", 2: "speed limit", 3: "pitch limit", 4: "track-error limit"}
+
+
+@njit
+def quat_to_euler_kernel(eta, e1, e2, e3):
+    """``(phi, theta, psi)`` of a unit quaternion (MSS ``q2euler``: from R(q); theta via a clamped asin)."""
+    R32 = 2.0 * (e2 * e3 + eta * e1)
+    R33 = 1.0 - 2.0 * (e1 * e1 + e2 * e2)
+    R31 = 2.0 * (e1 * e3 - eta * e2)
+    R21 = 2.0 * (e1 * e2 + eta * e3)
+    R11 = 1.0 - 2.0 * (e2 * e2 + e3 * e3)
+    if R31 > 1.0:
+        R31 = 1.0
+    elif R31 < -1.0:
+        R31 = -1.0
+    return math.atan2(R32, R33), -math.asin(R31), math.atan2(R21, R11)
+
+
+@njit
+def euler_to_quat_kernel(phi, theta, psi):
+    """Unit quaternion ``(eta, e1, e2, e3)`` (scalar first, eta >= 0) of zyx Euler angles."""
+    cp = math.cos(0.5 * phi)
+    sp = math.sin(0.5 * phi)
+    ct = math.cos(0.5 * theta)
+    st = math.sin(0.5 * theta)
+    cy = math.cos(0.5 * psi)
+    sy = math.sin(0.5 * psi)
+    eta = cp * ct * cy + sp * st * sy
+    e1 = sp * ct * cy - cp * st * sy
+    e2 = cp * st * cy + sp * ct * sy
+    e3 = cp * ct * sy - sp * st * cy
+    if eta < 0.0:
+        return -eta, -e1, -e2, -e3
+    return eta, e1, e2, e3
+
+
+@njit
+def closed_loop_kernel(law, lp, s0, wpts, swp, P, cfg, hp, pp, prp, op_psi, op_theta, x0,
+                       Vc, betaVc, w_c, rec, switch_ticks, x_end, info):
+    """Run the closed loop (see the module docstring). Writes ``rec`` rows, ``switch_ticks``
+    (``switch_ticks[j]`` = first tick at which segment ``j`` was active, -1 if never), the final state
+    ``x_end`` and ``info`` (``INFO_*``). Returns the number of recorded rows."""
+    h = cfg[CFG_H]
+    n_ticks = int(cfg[CFG_N_TICKS])
+    g_every = int(cfg[CFG_G_EVERY])
+    a_every = int(cfg[CFG_A_EVERY])
+    r_every = int(cfg[CFG_REC_EVERY])
+    method = int(cfg[CFG_METHOD])
+    mss_order = cfg[CFG_ORDER] == 1.0
+    run_on = int(cfg[CFG_RUN_ON])
+    obs_psi = cfg[CFG_OBS_PSI] != 0.0
+    obs_theta = cfg[CFG_OBS_THETA] != 0.0
+    rate_src = int(cfg[CFG_RATE_SRC])
+    div_speed = cfg[CFG_DIV_SPEED]
+    div_pitch = cfg[CFG_DIV_PITCH]
+    div_track = cfg[CFG_DIV_TRACK]
+    s_in = P[P_S_IN]
+    dt_g = g_every * h
+    dt_a = a_every * h
+    nx = x0.shape[0]
+    quat = nx == 13
+    n_wp = wpts.shape[0]
+    last = n_wp - 1
+
+    x = x0.copy()
+    x_next = np.empty(nx)
+    work = np.empty(WORK_N)
+    ui = np.zeros(3)
+    seg = np.empty(SEG_N)
+    s = s0.copy()
+    s_next = np.empty(s0.shape[0])
+    diag = np.zeros(DIAG_N)
+    pos = np.zeros(3)
+    crab = np.zeros(2)
+    for j in range(n_wp):
+        switch_ticks[j] = -1.0
+
+    # guidance output, references, controller states
+    k = 0
+    pending = 0
+    psi_d = cfg[CFG_PSI0]
+    theta_d = cfg[CFG_THETA0]
+    psi_ref = psi_d
+    theta_ref = theta_d
+    r_obs = 0.0
+    q_obs = 0.0
+    psi_ref_prev = psi_ref
+    theta_ref_prev = theta_ref
+    psi_int = 0.0
+    theta_int = 0.0
+    n_rpm = cfg[CFG_N0]
+    n_int = 0.0
+    delta_r = 0.0
+    delta_s = 0.0
+    r_ref = 0.0
+    q_ref = 0.0
+
+    status = STATUS_TIMEOUT
+    reason = 0
+    t_complete = math.nan
+    tick_complete = -1
+    n_rec = 0
+    ticks_done = 0
+    t_end = 0.0
+    for i in range(n_ticks):
+        t = i * h
+        t_end = t
+        # 1. measure
+        u = x[0]
+        v = x[1]
+        w = x[2]
+        p = x[3]
+        q = x[4]
+        r = x[5]
+        if quat:
+            phi, theta, psi = quat_to_euler_kernel(x[9], x[10], x[11], x[12])
+        else:
+            phi = x[9]
+            theta = x[10]
+            psi = x[11]
+        U = math.sqrt(u * u + v * v + w * w)
+        alpha, beta, U_v, U_h = crab_angles_kernel(u, v, w, phi, theta)
+        cph = math.cos(phi)
+        sph = math.sin(phi)
+        theta_dot = q * cph - r * sph
+        psi_dot = (q * sph + r * cph) / math.cos(theta)
+        a_tick = i % a_every == 0
+        g_tick = i % g_every == 0
+
+        if mss_order and a_tick:
+            # 2./3. autopilots on the references of the previous step
+            delta_r = heading_kernel(hp, psi, psi_ref, r, psi_dot, r_ref, 0.0, psi_int)
+            psi_int = psi_int + dt_a * wrap_scalar(psi - psi_ref)
+            delta_s = pitch_pid_kernel(pp, theta, theta_ref, q, theta_dot, q_ref, w, theta_int)
+
+        if g_tick:
+            pos[0] = x[6]
+            pos[1] = x[7]
+            pos[2] = x[8]
+            k, pending = switch_kernel(swp, wpts, k, pending, pos[0], pos[1], pos[2])
+            if switch_ticks[k] < 0.0:
+                switch_ticks[k] = i
+            if k >= last and tick_complete < 0:
+                tick_complete = i
+                t_complete = t
+            segment_kernel(wpts, k, seg)
+            if cfg[CFG_CRAB] != 0.0:
+                crab[0] = alpha
+                crab[1] = beta
+            else:
+                crab[0] = math.nan
+                crab[1] = math.nan
+            psi_d, theta_d = law(lp, s, seg, pos, crab, dt_g, s_next, diag)
+            for j in range(s.shape[0]):
+                s[j] = s_next[j]
+
+        if a_tick:
+            # observers (or pass-through) -> references, desired rates
+            if obs_psi:
+                psi_o, r_obs = los_observer_kernel(op_psi, psi_ref if obs_psi else psi_d, r_obs, psi_d, dt_a)
+                psi_new = psi_o
+            else:
+                psi_new = psi_d
+            if obs_theta:
+                theta_o, q_obs = los_observer_kernel(op_theta, theta_ref, q_obs, theta_d, dt_a)
+                theta_new = theta_o
+            else:
+                theta_new = theta_d
+            if rate_src == 0:
+                r_new = r_obs
+                q_new = q_obs
+            elif rate_src == 1:
+                r_new = wrap_scalar(psi_new - psi_ref_prev) / dt_a if i > 0 else 0.0
+                q_new = (theta_new - theta_ref_prev) / dt_a if i > 0 else 0.0
+            else:
+                r_new = 0.0
+                q_new = 0.0
+            psi_ref_prev = psi_new
+            theta_ref_prev = theta_new
+            if mss_order:
+                # references for the next step; record the ones used at this step
+                psi_used = psi_ref
+                theta_used = theta_ref
+                psi_ref = psi_new
+                theta_ref = theta_new
+                r_ref = r_new
+                q_ref = q_new
+            else:
+                psi_ref = psi_new
+                theta_ref = theta_new
+                r_ref = r_new
+                q_ref = q_new
+                psi_used = psi_ref
+                theta_used = theta_ref
+                delta_r = heading_kernel(hp, psi, psi_ref, r, psi_dot, r_ref, 0.0, psi_int)
+                psi_int = psi_int + dt_a * wrap_scalar(psi - psi_ref)
+                delta_s = pitch_pid_kernel(pp, theta, theta_ref, q, theta_dot, q_ref, w, theta_int)
+                theta_int = theta_int + dt_a * wrap_scalar(theta - theta_ref)
+            n_rpm, n_int = propeller_kernel(prp, n_rpm, n_int, u, U, dt_a)
+        else:
+            psi_used = psi_ref
+            theta_used = theta_ref
+
+        # record
+        if i % r_every == 0 and n_rec < rec.shape[0]:
+            row = rec[n_rec]
+            row[0] = t
+            for j in range(6):
+                row[1 + j] = x[j]
+            row[7] = x[6]
+            row[8] = x[7]
+            row[9] = x[8]
+            row[10] = phi
+            row[11] = theta
+            row[12] = psi
+            row[13] = U
+            row[14] = delta_r
+            row[15] = delta_s
+            row[16] = n_rpm
+            row[17] = psi_d
+            row[18] = theta_d
+            row[19] = psi_used
+            row[20] = theta_used
+            for j in range(DIAG_N):
+                row[21 + j] = diag[j]
+            row[29] = k
+            row[30] = alpha
+            row[31] = beta
+            row[32] = Vc[i]
+            row[33] = betaVc[i]
+            row[34] = w_c[i]
+            n_rec += 1
+
+        # stop after the run-on time (the tick that reaches it is recorded, not integrated)
+        if tick_complete >= 0 and run_on >= 0 and i >= tick_complete + run_on:
+            status = STATUS_COMPLETED
+            break
+
+        # 4. plant step
+        ui[0] = delta_r
+        ui[1] = -s_in * delta_s
+        ui[2] = n_rpm
+        step_kernel(method, x, ui, Vc[i], betaVc[i], w_c[i], P, h, x_next, work)
+        ticks_done += 1
+        if mss_order and a_tick:
+            theta_int = theta_int + dt_a * wrap_scalar(theta - theta_ref)
+
+        # 5. divergence
+        bad = 0
+        for j in range(nx):
+            if not math.isfinite(x_next[j]):
+                bad = 1
+        if bad == 0:
+            if math.sqrt(x_next[0] ** 2 + x_next[1] ** 2 + x_next[2] ** 2) > div_speed:
+                bad = 2
+            else:
+                if quat:
+                    _, th_n, _ = quat_to_euler_kernel(x_next[9], x_next[10], x_next[11], x_next[12])
+                else:
+                    th_n = x_next[10]
+                if abs(th_n) > div_pitch:
+                    bad = 3
+                elif abs(diag[1]) > div_track or abs(diag[2]) > div_track:
+                    bad = 4
+        if bad != 0:
+            status = STATUS_DIVERGED
+            reason = bad
+            for j in range(nx):
+                x_end[j] = x_next[j]
+            break
+        for j in range(nx):
+            x[j] = x_next[j]
+            x_end[j] = x[j]
+
+    if status == STATUS_TIMEOUT and tick_complete >= 0:
+        status = STATUS_COMPLETED
+    if status != STATUS_DIVERGED:
+        for j in range(nx):
+            x_end[j] = x[j]
+    info[INFO_STATUS] = status
+    info[INFO_T_COMPLETE] = t_complete
+    info[INFO_TICKS] = ticks_done
+    info[INFO_T_END] = t_end
+    info[INFO_K] = k
+    info[INFO_N_REC] = n_rec
+    info[INFO_DIVERGE_REASON] = reason
+    return n_rec
+
+
+# ----------------------------------------------------------------------------------------------
+# Python driver
+
+INITIAL_HEADINGS = ("path", "zero")
+
+
+def _ticks(field_name: str, period: float, h: float) -> int:
+    try:
+        pv = float(period)
+    except (TypeError, ValueError):
+        raise ConfigError(field_name, f"must be a number (s), got {period!r}") from None
+    if not math.isfinite(pv) or pv <= 0:
+        raise ConfigError(field_name, f"must be finite and > 0 (s), got {period!r}")
+    n = pv / h
+    nr = round(n)
+    if nr < 1 or abs(n - nr) > 1e-9 * max(1.0, n):
+        raise ConfigError(field_name, f"{pv:g} s is not an integer multiple of the base step h = {h:g} s")
+    return int(nr)
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """Loop settings (SI units).
+
+    * ``h`` (s): base step (MSS 0.05). ``t_max`` (s): hard stop.
+    * ``integrator``: ``"rk4"`` (MSS Euler-angle runs), ``"euler"`` or ``"quat"`` (MSS unit-quaternion
+      step; the state then has 13 entries).
+    * ``guidance_period`` / ``autopilot_period`` (s): integer multiples of ``h`` (paper 0.1 s = 10 Hz;
+      MSS: every step, ``h``). ``record_every``: record every n-th tick (int >= 1).
+    * ``order``: ``"sampled"`` or ``"mss"`` (module docstring).
+    * ``run_on`` (s, >= 0): time simulated after the path is completed; ``None`` = do not stop at
+      completion (run to ``t_max``).
+    * ``initial_heading``: ``"path"`` (along the first segment, MSS), ``"zero"`` or a number (rad);
+      ``initial_speed`` (m/s, surge ``u``); ``initial_position`` (NED, m; ``None`` = first waypoint).
+    * ``supply_crab``: pass the true crab angles to every law (``fxtlos`` needs them; others ignore them).
+    * divergence limits: ``max_speed`` (m/s), ``max_pitch`` (rad), ``max_track_error`` (m, |y_e| or |z_e|).
+    """
+
+    h: float = 0.05
+    t_max: float = 600.0
+    integrator: str = "rk4"
+    guidance_period: float = 0.1
+    autopilot_period: float = 0.1
+    record_every: int = 2
+    order: str = "sampled"
+    run_on: float | None = 0.0
+    initial_heading: Any = "path"
+    initial_speed: float = 0.0
+    initial_position: tuple | None = None
+    supply_crab: bool = True
+    max_speed: float = 10.0
+    max_pitch: float = math.radians(80.0)
+    max_track_error: float = 1000.0
+
+    def __post_init__(self):
+        try:
+            h = float(self.h)
+        except (TypeError, ValueError):
+            raise ConfigError("h", f"must be a number (s), got {self.h!r}") from None
+        if not math.isfinite(h) or h <= 0:
+            raise ConfigError("h", f"must be finite and > 0 (s), got {self.h!r}")
+        object.__setattr__(self, "h", h)
+        try:
+            tm = float(self.t_max)
+        except (TypeError, ValueError):
+            raise ConfigError("t_max", f"must be a number (s), got {self.t_max!r}") from None
+        if not math.isfinite(tm) or tm <= 0:
+            raise ConfigError("t_max", f"must be finite and > 0 (s), got {self.t_max!r}")
+        object.__setattr__(self, "t_max", tm)
+        if self.integrator not in METHODS:
+            raise ConfigError("integrator", f"must be one of {', '.join(sorted(METHODS))}, got {self.integrator!r}")
+        _ticks("guidance_period", self.guidance_period, h)
+        _ticks("autopilot_period", self.autopilot_period, h)
+        if isinstance(self.record_every, bool) or not isinstance(self.record_every, (int, np.integer)) or self.record_every < 1:
+            raise ConfigError("record_every", f"must be an integer >= 1, got {self.record_every!r}")
+        if self.order not in ORDERS:
+            raise ConfigError("order", f"must be one of {', '.join(ORDERS)}, got {self.order!r}")
+        if self.run_on is not None:
+            try:
+                ro = float(self.run_on)
+            except (TypeError, ValueError):
+                raise ConfigError("run_on", f"must be a number (s) or None, got {self.run_on!r}") from None
+            if not math.isfinite(ro) or ro < 0:
+                raise ConfigError("run_on", f"must be finite and >= 0 (s), got {self.run_on!r}")
+        ih = self.initial_heading
+        if isinstance(ih, str):
+            if ih not in INITIAL_HEADINGS:
+                raise ConfigError("initial_heading", f"must be 'path', 'zero' or an angle (rad), got {ih!r}")
+        else:
+            try:
+                ihv = float(ih)
+            except (TypeError, ValueError):
+                raise ConfigError("initial_heading", f"must be 'path', 'zero' or an angle (rad), got {ih!r}") from None
+            if not math.isfinite(ihv):
+                raise ConfigError("initial_heading", f"must be finite, got {ih!r}")
+        for name in ("initial_speed",):
+            v = getattr(self, name)
+            try:
+                fv = float(v)
+            except (TypeError, ValueError):
+                raise ConfigError(name, f"must be a number (m/s), got {v!r}") from None
+            if not math.isfinite(fv) or fv < 0:
+                raise ConfigError(name, f"must be finite and >= 0 (m/s), got {v!r}")
+        if self.initial_position is not None:
+            p0 = np.asarray(self.initial_position, dtype=float).reshape(-1)
+            if p0.shape != (3,) or not np.all(np.isfinite(p0)):
+                raise ConfigError("initial_position", f"must be a finite NED 3-vector (m), got {self.initial_position!r}")
+        for name in ("max_speed", "max_pitch", "max_track_error"):
+            v = getattr(self, name)
+            try:
+                fv = float(v)
+            except (TypeError, ValueError):
+                raise ConfigError(name, f"must be a number, got {v!r}") from None
+            if math.isnan(fv) or fv <= 0:
+                raise ConfigError(name, f"must be > 0 (inf allowed), got {v!r}")
+        if not self.max_pitch < 0.5 * math.pi:
+            raise ConfigError("max_pitch", f"must be < pi/2 rad (Euler singularity), got {self.max_pitch!r}")
+
+    @property
+    def n_ticks(self) -> int:
+        return int(round(self.t_max / self.h)) + 1
+
+    @property
+    def guidance_every(self) -> int:
+        return _ticks("guidance_period", self.guidance_period, self.h)
+
+    @property
+    def autopilot_every(self) -> int:
+        return _ticks("autopilot_period", self.autopilot_period, self.h)
+
+    @classmethod
+    def mss_demo(cls, **kw) -> "SimConfig":
+        """MSS ``SIMremus100`` method 4: h = 0.05 s, 1400 s, RK4, everything every step, MSS order,
+        psi_0 along the first segment, u_0 = 1 m/s, record every 20th step (1 Hz, as the reference CSV)."""
+        base = dict(h=0.05, t_max=1400.0, integrator="rk4", guidance_period=0.05, autopilot_period=0.05,
+                    record_every=20, order="mss", run_on=None, initial_heading="path", initial_speed=1.0)
+        base.update(kw)
+        return cls(**base)
+
+
+def _resolve_law(law) -> GuidanceLaw:
+    if isinstance(law, GuidanceLaw):
+        return law
+    if isinstance(law, str):
+        return get_law(law)
+    raise ConfigError("law", f"must be a GuidanceLaw or a registered law name, got {law!r}")
+
+
+def simulate(
+    waypoints,
+    law,
+    law_params=None,
+    *,
+    config: SimConfig | None = None,
+    autopilot: AutopilotConfig | None = None,
+    switching: SwitchingPolicy | None = None,
+    current=None,
+    rng: np.random.Generator | None = None,
+    vehicle: Remus100Params | None = None,
+    meta: dict | None = None,
+) -> SimulationResult:
+    """Run the REMUS 100 closed loop along ``waypoints`` (N x 3, NED, m) with guidance ``law``.
+
+    ``law``: a :class:`GuidanceLaw` or its registered name; ``law_params``: its params (default: the
+    law's defaults). ``config``: :class:`SimConfig`; ``autopilot``: :class:`AutopilotConfig` (default
+    the paper's PIDs and speed PI); ``switching``: a policy (default MSS's 5 m sphere when
+    ``config.order == "mss"``, else the paper's ``AcceptanceSphere(R=4)``); ``current``: a model from
+    :mod:`auvguide.environment` (default none), sampled on the grid before the run with ``rng``;
+    ``vehicle``: REMUS parameters (default MSS HEAD). ``meta`` is merged into the result's meta.
+    """
+    from auvguide.environment.currents import NoCurrent
+    from auvguide.paths.switching import AcceptanceSphere
+
+    cfg = config if config is not None else SimConfig()
+    if not isinstance(cfg, SimConfig):
+        raise ConfigError("config", f"must be a SimConfig, got {type(cfg).__name__}")
+    ap = autopilot if autopilot is not None else AutopilotConfig.paper()
+    if not isinstance(ap, AutopilotConfig):
+        raise ConfigError("autopilot", f"must be an AutopilotConfig, got {type(ap).__name__}")
+    gl = _resolve_law(law)
+    params = law_params if law_params is not None else gl.default_params()
+    if not isinstance(params, gl.params_type):
+        raise ConfigError("law_params", f"{gl.name} expects {gl.params_type.__name__}, got {type(params).__name__}")
+    wp = waypoints if isinstance(waypoints, Waypoints) else Waypoints(waypoints)
+    if switching is None:
+        switching = MssAcceptanceSphere() if cfg.order == "mss" else AcceptanceSphere(R=4.0)
+    if not isinstance(switching, SwitchingPolicy):
+        raise ConfigError("switching", f"must be a SwitchingPolicy, got {type(switching).__name__}")
+    switching.validate_for(wp)
+    veh = vehicle if vehicle is not None else Remus100Params()
+    if not isinstance(veh, Remus100Params):
+        raise ConfigError("vehicle", f"must be Remus100Params, got {type(veh).__name__}")
+    cur = current if current is not None else NoCurrent()
+    if not hasattr(cur, "sample"):
+        raise ConfigError("current", f"must be a current model with sample(n, h, rng), got {type(cur).__name__}")
+
+    n_ticks = cfg.n_ticks
+    series = cur.sample(n_ticks, cfg.h, rng)
+    Vc, betaVc, w_c = (np.ascontiguousarray(a, dtype=np.float64) for a in series)
+    for name, a in (("current.Vc", Vc), ("current.betaVc", betaVc), ("current.w_c", w_c)):
+        if a.shape != (n_ticks,) or not np.all(np.isfinite(a)):
+            raise ConfigError(name, f"must be {n_ticks} finite values, got shape {a.shape}")
+
+    pts = wp.points
+    if cfg.initial_position is None:
+        p0 = pts[0].copy()
+    else:
+        p0 = np.asarray(cfg.initial_position, dtype=float).reshape(3)
+    if cfg.initial_heading == "path":
+        psi0 = float(math.atan2(pts[1, 1] - pts[0, 1], pts[1, 0] - pts[0, 0]))
+    elif cfg.initial_heading == "zero":
+        psi0 = 0.0
+    else:
+        psi0 = float(cfg.initial_heading)
+    x0 = np.zeros(13 if cfg.integrator == "quat" else 12)
+    x0[0] = float(cfg.initial_speed)
+    x0[6:9] = p0
+    if cfg.integrator == "quat":
+        x0[9:13] = euler_to_quat_kernel(0.0, 0.0, psi0)
+    else:
+        x0[11] = psi0
+
+    kcfg = np.zeros(CFG_N)
+    kcfg[CFG_H] = cfg.h
+    kcfg[CFG_N_TICKS] = n_ticks
+    kcfg[CFG_G_EVERY] = cfg.guidance_every
+    kcfg[CFG_A_EVERY] = cfg.autopilot_every
+    kcfg[CFG_REC_EVERY] = cfg.record_every
+    kcfg[CFG_METHOD] = METHODS[cfg.integrator]
+    kcfg[CFG_ORDER] = ORDERS[cfg.order]
+    kcfg[CFG_RUN_ON] = -1 if cfg.run_on is None else int(round(float(cfg.run_on) / cfg.h))
+    kcfg[CFG_OBS_PSI] = 1.0 if ap.psi_observer is not None else 0.0
+    kcfg[CFG_OBS_THETA] = 1.0 if ap.theta_observer is not None else 0.0
+    kcfg[CFG_RATE_SRC] = RATE_SOURCES[ap.desired_rate]
+    kcfg[CFG_CRAB] = 1.0 if cfg.supply_crab else 0.0
+    kcfg[CFG_DIV_SPEED] = cfg.max_speed
+    kcfg[CFG_DIV_PITCH] = cfg.max_pitch
+    kcfg[CFG_DIV_TRACK] = cfg.max_track_error
+    kcfg[CFG_PSI0] = psi0
+    kcfg[CFG_THETA0] = 0.0
+    kcfg[CFG_N0] = ap.propeller.n0
+
+    dummy_obs = np.array([1.0, 1.0, 0.0, math.inf])
+    op_psi = ap.psi_observer.to_kernel() if ap.psi_observer is not None else dummy_obs
+    op_theta = ap.theta_observer.to_kernel() if ap.theta_observer is not None else dummy_obs
+    n_rec_max = (n_ticks - 1) // cfg.record_every + 1
+    rec = np.full((n_rec_max, N_CH), np.nan)
+    switch_ticks = np.full(wp.n, -1.0)
+    x_end = np.empty_like(x0)
+    info = np.zeros(INFO_N)
+    s0 = gl.initial_state(params).to_kernel()
+    n_rec = closed_loop_kernel(
+        gl.kernel, np.ascontiguousarray(params.to_kernel(), dtype=np.float64), s0, np.ascontiguousarray(pts),
+        switching.to_kernel(), veh.to_kernel(), kcfg, ap.heading.to_kernel(), ap.pitch.to_kernel(),
+        ap.propeller.to_kernel(), op_psi, op_theta, x0, Vc, betaVc, w_c, rec, switch_ticks, x_end, info,
+    )
+    rec = rec[: int(n_rec)]
+    status = STATUS_NAMES[int(info[INFO_STATUS])]
+    t_sw = [float(k) * cfg.h if k >= 0 else math.nan for k in switch_ticks]
+    m = {
+        "law": gl.name,
+        "law_params": _params_dict(params),
+        "switching": {"policy": getattr(switching, "name", type(switching).__name__), **_params_dict(switching)},
+        "sim": _params_dict(cfg),
+        "autopilot": _autopilot_dict(ap),
+        "current": {"type": type(cur).__name__, **_params_dict(cur, skip_arrays=True)},
+        "waypoints": pts.tolist(),
+        "psi0": psi0,
+        "t_segment_start": t_sw,
+        "t_end": float(info[INFO_T_END]),
+        "steps": int(info[INFO_TICKS]),
+        "k_final": int(info[INFO_K]),
+        "diverge_reason": DIVERGE_REASONS[int(info[INFO_DIVERGE_REASON])],
+        "x_end": x_end.tolist(),
+    }
+    if meta:
+        m.update(meta)
+    return SimulationResult({name: rec[:, j].copy() for j, name in enumerate(CHANNELS)}, meta=m, status=status,
+                            t_complete=float(info[INFO_T_COMPLETE]))
+
+
+def _jsonable(v):
+    if isinstance(v, (bool, int, str)) or v is None:
+        return v
+    if isinstance(v, float):
+        return v if math.isfinite(v) else str(v)
+    if isinstance(v, (np.floating, np.integer)):
+        return _jsonable(v.item())
+    if isinstance(v, (tuple, list)):
+        return [_jsonable(e) for e in v]
+    if isinstance(v, np.ndarray):
+        return _jsonable(v.tolist())
+    if hasattr(v, "__dataclass_fields__"):
+        return {"type": type(v).__name__, **_params_dict(v)}
+    return str(v)
+
+
+def _params_dict(obj, skip_arrays: bool = False) -> dict:
+    out = {}
+    for name in getattr(obj, "__dataclass_fields__", {}):
+        v = getattr(obj, name)
+        if skip_arrays and isinstance(v, np.ndarray) and v.size > 16:
+            out[name] = f"<array of {v.size}>"
+            continue
+        out[name] = _jsonable(v)
+    return out
+
+
+def _autopilot_dict(ap: AutopilotConfig) -> dict:
+    return {name: _jsonable(getattr(ap, name)) for name in ap.__dataclass_fields__}
+
+
+__all__ = [
+    "SimConfig",
+    "simulate",
+    "closed_loop_kernel",
+    "quat_to_euler_kernel",
+    "euler_to_quat_kernel",
+    "STATUS_NAMES",
+    "ORDERS",
+    "RATE_SOURCES",
+]
