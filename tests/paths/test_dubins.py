@@ -14,6 +14,7 @@ from auvguide.paths.dubins import (
     CurvedPathParams,
     DubinsPath,
     dubins_3d,
+    dubins_lengths,
     dubins_shortest,
     dubins_word,
     dubins_words,
@@ -57,6 +58,9 @@ def test_u_turn_word_lengths_match_the_reproduction_notes():
         assert paths[w].length == pytest.approx(146.6, abs=0.05)
         np.testing.assert_allclose(paths[w].normalised, (math.pi / 3, 5 * math.pi / 3, math.pi / 3), rtol=1e-12)
     assert paths["RLR"].length == pytest.approx(paths["LRL"].length, rel=1e-14)
+    lengths = dubins_lengths(*U_TURN, R20)
+    assert lengths["LSR"] == math.inf and lengths["RSL"] == math.inf
+    assert lengths["RLR"] == paths["RLR"].length and lengths["LSL"] == paths["LSL"].length
 
 
 def test_tie_break_is_deterministic_and_selectable():

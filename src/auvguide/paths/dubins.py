@@ -305,6 +305,11 @@ def dubins_words(start, goal, radius: float) -> dict[str, DubinsPath | None]:
     return {w: dubins_word(start, goal, radius, w) for w in WORDS}
 
 
+def dubins_lengths(start, goal, radius: float) -> dict[str, float]:
+    """Every word's total length (m), ``math.inf`` for an infeasible word, keyed in :data:`WORDS` order."""
+    return {w: (math.inf if p is None else p.length) for w, p in dubins_words(start, goal, radius).items()}
+
+
 def dubins_shortest(
     start, goal, radius: float, *, words: Sequence[str] = WORDS, tie_rtol: float = 1e-9
 ) -> DubinsPath:
@@ -643,6 +648,7 @@ __all__ = [
     "CurvedPathParams",
     "dubins_word",
     "dubins_words",
+    "dubins_lengths",
     "dubins_shortest",
     "dubins_3d",
     "paper_curved_path",
