@@ -670,34 +670,47 @@ def _scalar(field_name: str, value) -> float:
     return v
 
 
+def _vector(field_name: str, value, what: str) -> np.ndarray:
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ConfigError(field_name, f"must be numeric {what}, got {value!r}") from None
+    if arr.ndim != 1:
+        if arr.ndim == 2 and 1 in arr.shape:
+            arr = arr.reshape(-1)
+        else:
+            raise ConfigError(field_name, f"must be a vector {what}, got shape {arr.shape}")
+    return arr
+
+
+def _all_finite(arr: np.ndarray) -> bool:
+    # fast path (a Python sum is cheaper than isfinite().all() on short vectors); the exact test
+    # only when the fast one fails (NaN/inf present, or overflow of huge finite entries)
+    return math.isfinite(sum(arr.tolist())) or bool(np.isfinite(arr).all())
+
+
 def validate_state(x) -> np.ndarray:
     """``x`` as a float64 vector of 12 or 13 finite entries, or :class:`ConfigError` naming ``x``."""
-    try:
-        arr = np.array(x, dtype=np.float64).reshape(-1) if np.ndim(x) <= 2 else None
-    except (TypeError, ValueError):
-        raise ConfigError("x", f"must be numeric with 12 or 13 entries, got {x!r}") from None
-    if arr is None or np.size(x) != arr.size or (np.ndim(x) == 2 and 1 not in np.shape(x)):
-        raise ConfigError("x", f"must be a vector with 12 or 13 entries, got shape {np.shape(x)}")
-    if arr.size not in (NX_EULER, NX_QUAT):
-        raise ConfigError("x", f"state must have 12 or 13 entries, got {arr.size}")
-    if not np.all(np.isfinite(arr)):
+    arr = _vector("x", x, "with 12 or 13 entries")
+    n = arr.shape[0]
+    if n != NX_EULER and n != NX_QUAT:
+        raise ConfigError("x", f"state must have 12 or 13 entries, got {n}")
+    if not _all_finite(arr):
         raise ConfigError("x", "must be finite (no NaN/inf)")
-    if arr.size == NX_EULER and abs(math.cos(arr[10])) < COS_THETA_MIN:
-        raise ConfigError("x", "theta = +-90 deg: the Euler-angle kinematics are singular")
-    if arr.size == NX_QUAT and not np.any(arr[9:13]):
+    if n == NX_EULER:
+        if abs(math.cos(arr[10])) < COS_THETA_MIN:
+            raise ConfigError("x", "theta = +-90 deg: the Euler-angle kinematics are singular")
+    elif arr[9] == 0.0 and arr[10] == 0.0 and arr[11] == 0.0 and arr[12] == 0.0:
         raise ConfigError("x", "quaternion [eta eps1 eps2 eps3] must not be zero")
     return arr
 
 
 def validate_input(ui) -> np.ndarray:
     """``ui`` as 3 finite float64 entries ``[delta_r, delta_s, n_rpm]``, or ConfigError naming ``ui``."""
-    try:
-        arr = np.array(ui, dtype=np.float64).reshape(-1)
-    except (TypeError, ValueError):
-        raise ConfigError("ui", f"must be numeric [delta_r, delta_s, n_rpm], got {ui!r}") from None
-    if arr.size != 3 or np.ndim(ui) > 2:
-        raise ConfigError("ui", f"must have 3 entries [delta_r, delta_s, n_rpm], got {arr.size}")
-    if not np.all(np.isfinite(arr)):
+    arr = _vector("ui", ui, "[delta_r, delta_s, n_rpm]")
+    if arr.shape[0] != 3:
+        raise ConfigError("ui", f"must have 3 entries [delta_r, delta_s, n_rpm], got {arr.shape[0]}")
+    if not _all_finite(arr):
         raise ConfigError("ui", "must be finite (no NaN/inf)")
     return arr
 
@@ -714,7 +727,7 @@ def mss_derivatives(x, ui, Vc=0.0, betaVc=0.0, w_c=0.0):
     Vc_ = _scalar("Vc", Vc)
     b_ = _scalar("betaVc", betaVc)
     w_ = _scalar("w_c", w_c)
-    xdot = np.empty_like(xa)
+    xdot = np.empty(xa.shape[0])
     U = remus100_xdot_kernel(xa, ua, Vc_, b_, w_, default_params()._kernel, xdot)
     return xdot, float(U)
 
