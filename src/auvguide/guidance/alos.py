@@ -68,9 +68,11 @@ class ALOSParams:
         object.__setattr__(self, "mss_projection", bool(self.mss_projection))
         if self.M_theta >= 0.5 * math.pi:
             raise ConfigError("M_theta", f"must be < pi/2 rad, got {self.M_theta!r}")
+        object.__setattr__(self, "_kernel", params_to_kernel(self))
 
     def to_kernel(self):
-        return params_to_kernel(self)
+        """The kernel params vector (a fresh copy; computed once at construction)."""
+        return self._kernel.copy()
 
 
 @njit

@@ -50,9 +50,11 @@ class LOSParams:
     def __post_init__(self):
         for name in ("Delta_h", "Delta_v"):
             object.__setattr__(self, name, require_positive(name, getattr(self, name)))
+        object.__setattr__(self, "_kernel", params_to_kernel(self))
 
     def to_kernel(self):
-        return params_to_kernel(self)
+        """The kernel params vector (a fresh copy; computed once at construction)."""
+        return self._kernel.copy()
 
 
 @njit
