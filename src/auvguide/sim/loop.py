@@ -57,7 +57,7 @@ from auvguide.control.pitch import pitch_pid_kernel
 from auvguide.control.propeller import propeller_kernel
 from auvguide.core.angles import wrap_scalar
 from auvguide.core.errors import ConfigError
-from auvguide.core.jit import njit
+from auvguide.core.jit import HAVE_NUMBA, njit
 from auvguide.guidance.base import DIAG_N, STATE_N, GuidanceLaw, get_law
 from auvguide.paths.segment import SEG_N
 from auvguide.paths.switching import MssAcceptanceSphere, SwitchingPolicy, switch_kernel
@@ -397,6 +397,40 @@ def closed_loop_kernel(law, lp, s0, wpts, swp, P, cfg, hp, pp, prp, op_psi, op_t
 
 
 # ----------------------------------------------------------------------------------------------
+# Compilation: one cached machine-code loop for every law.
+#
+# Passed as a plain dispatcher, a law makes numba specialise the loop on the *dispatcher type*, whose
+# cache key contains a per-process UUID: every process would recompile (~5-8 s) and append a new
+# entry to the on-disk cache (numba issue #6264). Compiling the loop once for an explicit signature in
+# which the law is a first-class ``FunctionType`` of the guidance-kernel signature gives one cached
+# loop that calls any law through a function pointer; the law kernels themselves compile (and cache)
+# for that signature on first use.
+
+_LOOP_READY = False
+
+
+def loop_signature():
+    """The numba signature of :func:`closed_loop_kernel` (law as a first-class FunctionType)."""
+    from numba import types
+
+    a1 = types.float64[::1]
+    a2 = types.float64[:, ::1]
+    law_t = types.FunctionType(types.UniTuple(types.float64, 2)(a1, a1, a1, a1, a1, types.float64, a1, a1))
+    return types.int64(law_t, a1, a1, a2, a1, a1, a1, a1, a1, a1, a1, a1, a1, a1, a1, a1, a2, a1, a1, a1)
+
+
+def compiled_loop():
+    """The closed-loop kernel ready to call: compiled (or loaded from the cache) for
+    :func:`loop_signature` on first use; the plain Python function under ``AUVGUIDE_NO_JIT=1``."""
+    global _LOOP_READY
+    if HAVE_NUMBA and not _LOOP_READY:
+        closed_loop_kernel.compile(loop_signature())
+        closed_loop_kernel.disable_compile()
+        _LOOP_READY = True
+    return closed_loop_kernel
+
+
+# ----------------------------------------------------------------------------------------------
 # Python driver
 
 INITIAL_HEADINGS = ("path", "zero")
@@ -647,11 +681,10 @@ def simulate(
     x_end = np.empty_like(x0)
     info = np.zeros(INFO_N)
     s0 = gl.initial_state(params).to_kernel()
-    n_rec = closed_loop_kernel(
-        gl.kernel, np.ascontiguousarray(params.to_kernel(), dtype=np.float64), s0, np.ascontiguousarray(pts),
-        switching.to_kernel(), veh.to_kernel(), kcfg, ap.heading.to_kernel(), ap.pitch.to_kernel(),
-        ap.propeller.to_kernel(), op_psi, op_theta, x0, Vc, betaVc, w_c, rec, switch_ticks, x_end, info,
-    )
+    args = [_arr(a) for a in (
+        params.to_kernel(), s0, pts, switching.to_kernel(), veh.to_kernel(), kcfg, ap.heading.to_kernel(),
+        ap.pitch.to_kernel(), ap.propeller.to_kernel(), op_psi, op_theta, x0, Vc, betaVc, w_c)]
+    n_rec = compiled_loop()(gl.kernel, *args, rec, switch_ticks, x_end, info)
     rec = rec[: int(n_rec)]
     status = STATUS_NAMES[int(info[INFO_STATUS])]
     t_sw = [float(k) * cfg.h if k >= 0 else math.nan for k in switch_ticks]
@@ -675,6 +708,11 @@ def simulate(
         m.update(meta)
     return SimulationResult({name: rec[:, j].copy() for j, name in enumerate(CHANNELS)}, meta=m, status=status,
                             t_complete=float(info[INFO_T_COMPLETE]))
+
+
+def _arr(a) -> np.ndarray:
+    """A fresh, writeable, C-contiguous float64 copy (the compiled signature wants exactly that)."""
+    return np.array(a, dtype=np.float64, order="C", copy=True)
 
 
 def _jsonable(v):
