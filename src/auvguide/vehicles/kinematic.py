@@ -18,8 +18,11 @@ The position is advanced by Simpson's rule over the exact attitude trajectory wi
 for ``T = 0``, where the velocity is constant over the step).
 
 The loop is one compiled kernel, :func:`simulate_kinematic_kernel`, which takes the guidance kernel
-and the waypoint-switching kernels as first-class numba functions (specialised per law and cached on
-disk). :func:`simulate` is the validated Python entry point; it runs a single :class:`Segment`
+and the waypoint-switching kernels as first-class numba functions. It is compiled once for explicit
+``numba.types.FunctionType`` argument types (:func:`compiled_simulate_kernel`), so one machine-code
+loop serves every law and is cached on disk across processes. (Passing dispatchers to a lazily
+compiled ``cache=True`` function specialises per law *and misses the disk cache in every new
+process* with numba 0.68: the dispatcher type is keyed by object identity.) :func:`simulate` is the validated Python entry point; it runs a single :class:`Segment`
 (followed as an infinite line, no switching) or a waypoint list with a
 :mod:`auvguide.paths.switching` policy.
 
@@ -39,7 +42,7 @@ import numpy as np
 
 from auvguide.core.angles import wrap_scalar
 from auvguide.core.errors import ConfigError
-from auvguide.core.jit import njit
+from auvguide.core.jit import HAVE_NUMBA, njit
 from auvguide.guidance.base import DIAG_N, STATE_N, GuidanceLaw, GuidanceState, get_law
 from auvguide.paths.segment import SEG_N, Segment, fill_segment_kernel
 
@@ -200,6 +203,52 @@ def simulate_kinematic_kernel(law, switch_fn, segment_fn, p, s0, wpts, sw, x0, d
     return row, steps, k_complete
 
 
+_SIM_COMPILED = False
+
+
+def kernel_signatures():
+    """Numba types of the first-class function arguments: ``(law, switch, segment)`` FunctionTypes.
+
+    law:     ``(p, s, seg, pos, crab, dt, s_next, diag) -> (psi_d, theta_d)`` (guidance/base.py)
+    switch:  ``(sw, wpts, k, pending, x, y, z) -> (k_new, pending_new)`` (paths/switching.py)
+    segment: ``(wpts, k, seg) -> None`` (paths/waypoints.py)
+    """
+    from numba import types
+
+    a1 = types.Array(types.float64, 1, "C")
+    a2 = types.Array(types.float64, 2, "C")
+    f8 = types.float64
+    i8 = types.int64
+    law = types.FunctionType(types.UniTuple(f8, 2)(a1, a1, a1, a1, a1, f8, a1, a1))
+    switch = types.FunctionType(types.UniTuple(i8, 2)(a1, a2, i8, i8, f8, f8, f8))
+    segment = types.FunctionType(types.none(a2, i8, a1))
+    return law, switch, segment
+
+
+def compiled_simulate_kernel():
+    """:func:`simulate_kinematic_kernel`, compiled once for FunctionType arguments (cached on disk).
+
+    With ``AUVGUIDE_NO_JIT=1`` (or without numba) the plain Python function.
+    """
+    global _SIM_COMPILED
+    if HAVE_NUMBA and not _SIM_COMPILED:
+        from numba import types
+
+        law, switch, segment = kernel_signatures()
+        a1 = types.Array(types.float64, 1, "C")
+        a2 = types.Array(types.float64, 2, "C")
+        f8 = types.float64
+        i8 = types.int64
+        sig = types.UniTuple(i8, 3)(
+            law, switch, segment, a1, a1, a2, a1, a1, f8, a1, a1, a1, a1, a2, f8, f8, i8, i8,
+            types.boolean, a2, a1,
+        )
+        simulate_kinematic_kernel.compile(sig)
+        simulate_kinematic_kernel.disable_compile()
+        _SIM_COMPILED = True
+    return simulate_kinematic_kernel
+
+
 # ---------------------------------------------------------------------------------------------
 # Python entry point
 # ---------------------------------------------------------------------------------------------
@@ -238,7 +287,7 @@ def _per_step(name: str, value, n: int) -> np.ndarray:
         raise ConfigError(name, f"must be a number or an array of length n_steps = {n}, got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
         raise ConfigError(name, "must be finite")
-    return np.ascontiguousarray(arr)
+    return np.array(arr, dtype=float, order="C")
 
 
 def _nonneg(name: str, v) -> float:
@@ -346,10 +395,10 @@ def simulate(
             raise ConfigError("crab", f"must be a pair or an n_steps x 2 array, got shape {c.shape}")
         if law.needs_crab and not np.all(np.isfinite(crab_a)):
             raise ConfigError("crab", f"{law.name} needs finite crab angles")
-    crab_a = np.ascontiguousarray(crab_a)
+    crab_a = np.array(crab_a, dtype=float, order="C")
 
     if isinstance(path, Segment):
-        wpts = np.ascontiguousarray(np.vstack([path.start, path.end]))
+        wpts = np.array(np.vstack([path.start, path.end]), dtype=float, order="C")
         sw = np.zeros(1)
         switch_fn, segment_fn = no_switch_kernel, single_segment_kernel
         mode = "segment"
@@ -364,7 +413,7 @@ def simulate(
         if not isinstance(policy, SwitchingPolicy):
             raise ConfigError("policy", f"must be a SwitchingPolicy, got {type(policy).__name__}")
         policy.validate_for(wp)
-        wpts = np.ascontiguousarray(wp.to_kernel())
+        wpts = np.array(wp.to_kernel(), dtype=float, order="C")  # writeable copy (exact kernel type)
         sw = policy.to_kernel()
         switch_fn, segment_fn = switch_kernel, segment_kernel
         mode = "waypoints"
@@ -384,8 +433,10 @@ def simulate(
     n_rec = (n - 1) // record_every + 1
     out = np.full((n_rec, N_CH), math.nan)
     s_final = np.empty(STATE_N)
-    rows, steps, k_complete = simulate_kinematic_kernel(
-        law.kernel, switch_fn, segment_fn, params.to_kernel(), s0, wpts, sw, x0, dt, U_h_a, U_v_a,
+    kernel = compiled_simulate_kernel()
+    rows, steps, k_complete = kernel(
+        law.kernel, switch_fn, segment_fn, np.array(params.to_kernel(), dtype=float), np.array(s0, dtype=float),
+        wpts, np.array(sw, dtype=float), x0, dt, U_h_a, U_v_a,
         alpha_a, beta_a, crab_a, T_psi, T_theta, SPEED_MODES[speed_mode], int(record_every),
         bool(stop_at_completion), out, s_final,
     )
@@ -413,21 +464,3 @@ def simulate(
         final_state=GuidanceState.from_kernel(s_final),
     )
 
-
-def settling_time(t, y_e, z_e=None, *, tol: float = 0.1) -> float:
-    """First time after which ``|y_e|`` (and ``|z_e|``) stay ``<= tol`` until the end of the record (s).
-
-    ``nan`` if the errors are above ``tol`` at the last sample; ``t[0]`` if they never exceed it.
-    """
-    t = np.asarray(t, dtype=float)
-    bad = np.abs(np.asarray(y_e, dtype=float)) > tol
-    if z_e is not None:
-        bad |= np.abs(np.asarray(z_e, dtype=float)) > tol
-    if bad.size == 0:
-        return math.nan
-    if bad[-1]:
-        return math.nan
-    idx = np.flatnonzero(bad)
-    if idx.size == 0:
-        return float(t[0])
-    return float(t[idx[-1] + 1])
