@@ -370,11 +370,12 @@ class WaypointSwitcher:
 
     def update(self, state: SwitchState, p_ned) -> SwitchUpdate:
         """Apply the policy at position ``p_ned`` (NED, m); returns the segment for this call."""
-        p = np.asarray(p_ned, dtype=float).reshape(-1)
-        if p.shape != (3,) or not np.all(np.isfinite(p)):
+        try:
+            x, y, z = (float(v) for v in p_ned)
+        except (TypeError, ValueError):
+            raise ConfigError("p_ned", f"must be a finite NED 3-vector, got {p_ned!r}") from None
+        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
             raise ConfigError("p_ned", f"must be a finite NED 3-vector, got {p_ned!r}")
-        k_new, pend = switch_kernel(
-            self._sw, self._wpts, int(state.k), int(bool(state.pending)), float(p[0]), float(p[1]), float(p[2])
-        )
+        k_new, pend = switch_kernel(self._sw, self._wpts, int(state.k), int(bool(state.pending)), x, y, z)
         k_new = int(k_new)
         return SwitchUpdate(self._segments[k_new], k_new, k_new >= self.last_index, SwitchState(k_new, bool(pend)))
