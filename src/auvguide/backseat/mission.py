@@ -1,0 +1,481 @@
+"""The backseat mission file (TOML, read with ``tomllib``) as frozen, validated config values.
+
+Units: SI inside. In the file, keys carry their unit where it is not SI (``lat_deg``, ``max_pitch_deg``);
+every error is a :class:`~auvguide.core.errors.ConfigError` naming the dotted key. ``example_config()``
+is the complete file with the paper's field gains (Table "Setups ... in field tests").
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+from auvguide.backseat.geodesy import PROJECTIONS, LocalFrame
+from auvguide.backseat.iver import IverConfig
+from auvguide.core.errors import ConfigError
+
+MODES = ("oms", "omp")
+SAFE_ACTIONS = ("handback", "surface", "stop")
+ON_COMPLETE = ("handback", "surface", "stop")
+
+
+def _num(key: str, v: Any, *, lo: float = -math.inf, hi: float = math.inf, positive: bool = False) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise ConfigError(key, f"must be a number, got {v!r}")
+    x = float(v)
+    if not math.isfinite(x) or x < lo or x > hi or (positive and x <= 0.0):
+        cond = f"in [{lo}, {hi}]" + (" and > 0" if positive else "")
+        raise ConfigError(key, f"must be finite and {cond}, got {v!r}")
+    return x
+
+
+def _int(key: str, v: Any, *, lo: int, hi: int) -> int:
+    if isinstance(v, bool) or not isinstance(v, int) or not (lo <= v <= hi):
+        raise ConfigError(key, f"must be an integer in [{lo}, {hi}], got {v!r}")
+    return int(v)
+
+
+def _choice(key: str, v: Any, options: tuple[str, ...]) -> str:
+    if v not in options:
+        raise ConfigError(key, f"must be one of {', '.join(map(repr, options))}, got {v!r}")
+    return v
+
+
+def _table(key: str, v: Any) -> Mapping:
+    if not isinstance(v, Mapping):
+        raise ConfigError(key, f"must be a table, got {type(v).__name__}")
+    return v
+
+
+def _no_unknown(prefix: str, table: Mapping, allowed) -> None:
+    extra = sorted(set(table) - set(allowed))
+    if extra:
+        raise ConfigError(f"{prefix}.{extra[0]}" if prefix else extra[0], f"unknown key (known: {', '.join(sorted(allowed))})")
+
+
+@dataclass(frozen=True)
+class Waypoint:
+    """A mission waypoint: latitude, longitude (deg, WGS-84) and depth (m, down)."""
+
+    lat_deg: float
+    lon_deg: float
+    depth: float
+
+
+@dataclass(frozen=True)
+class WatchdogConfig:
+    """Safety limits (s) and the safe action.
+
+    ``nav_timeout_s``: position (``$OSI``) or attitude (``$C``) older than this trips the watchdog.
+    ``loop_timeout_s``: the guidance loop not completing a cycle for this long (wall time divided by
+    the time scale) trips it from a monitor thread; a guidance step that raises or returns a
+    non-finite command trips it at once. ``action``: ``handback`` (stop commanding; the frontseat
+    resumes its own mission when the last command's timeout expires), ``surface`` (command depth 0
+    at the last heading, zero speed... re-sent every cycle while the link is up) or ``stop``
+    (``$OMSTOP``). ``exit_after_s``: keep logging this long after a trip, then exit.
+    """
+
+    nav_timeout_s: float = 2.0
+    loop_timeout_s: float = 1.0
+    action: str = "handback"
+    exit_after_s: float = 10.0
+
+    def __post_init__(self):
+        _num("watchdog.nav_timeout_s", self.nav_timeout_s, positive=True)
+        _num("watchdog.loop_timeout_s", self.loop_timeout_s, positive=True)
+        _choice("watchdog.action", self.action, SAFE_ACTIONS)
+        _num("watchdog.exit_after_s", self.exit_after_s, lo=0.0)
+
+
+@dataclass(frozen=True)
+class OmpConfig:
+    """``omp`` mode: the backseat's own heading and pitch PIDs (paper eqs. (horizontal_pid),
+    (vertical_pid), derivative on the rate error) and the byte mapping of fins and motor.
+
+    Fin bytes: ``128 + round(127 * delta / fin_max)`` (controller sign, ``delta_s > 0`` nose down;
+    ``rudder_sign``/``stern_sign`` flip the byte direction for a vehicle wired the other way).
+    Motor byte: ``128 + round(motor_byte_per_mps * speed)``, clamped to 0..255.
+    """
+
+    heading_Kp: float = 2.0
+    heading_Kd: float = 1.0
+    heading_Ki: float = 0.05
+    pitch_Kp: float = 2.0
+    pitch_Kd: float = 1.0
+    pitch_Ki: float = 0.05
+    fin_max: float = math.radians(20.0)
+    rudder_sign: int = 1
+    stern_sign: int = 1
+    motor_byte_per_mps: float = 40.0
+
+    def __post_init__(self):
+        for f in ("heading_Kp", "heading_Kd", "heading_Ki", "pitch_Kp", "pitch_Kd", "pitch_Ki"):
+            _num(f"omp.{f}", getattr(self, f), lo=0.0)
+        _num("omp.fin_max_deg", self.fin_max, positive=True, hi=math.pi / 2)
+        for f in ("rudder_sign", "stern_sign"):
+            if getattr(self, f) not in (1, -1):
+                raise ConfigError(f"omp.{f}", f"must be 1 or -1, got {getattr(self, f)!r}")
+        _num("omp.motor_byte_per_mps", self.motor_byte_per_mps, positive=True)
+
+
+@dataclass(frozen=True)
+class DriverConfig:
+    """The 5 Hz loop and its commands.
+
+    ``rate_hz``: guidance rate; the loop is scheduled by integer tick counts of ``1 / rate_hz``.
+    ``command_every``: re-send the motion command every this many ticks (default every tick);
+    it must be at most a quarter of ``command_timeout_s`` ("well before" the timeout).
+    ``command_timeout_s``: the timeout field of ``$OMS``/``$OMP`` (0-120 s).
+    ``osd_every``: send ``$OSD`` (data request) every this many ticks.
+    ``osd_requests``: letters of ``$OSD`` (G GPS, C compass, S state, P power, D DVL).
+    ``max_pitch``: ``$OMS`` max pitch (rad). ``oms_depth_lookahead``: horizontal distance (m) over
+    which the desired pitch is turned into an ``$OMS`` depth target,
+    ``z_cmd = z - L tan(theta_d)``, clamped to ``[0, max_depth]``.
+    ``startup_timeout_s``: wait this long for the first navigation before giving up.
+    ``max_duration_s``: mission time limit.
+    """
+
+    rate_hz: float = 5.0
+    mode: str = "oms"
+    command_every: int = 1
+    command_timeout_s: int = 5
+    osd_every: int = 1
+    osd_requests: tuple[str, ...] = ("G", "C", "S", "P", "D")
+    max_pitch: float = math.radians(20.0)
+    oms_depth_lookahead: float = 10.0
+    max_depth: float = 10.0
+    startup_timeout_s: float = 30.0
+    max_duration_s: float = 1800.0
+
+    def __post_init__(self):
+        _num("driver.rate_hz", self.rate_hz, positive=True, hi=100.0)
+        _choice("driver.mode", self.mode, MODES)
+        _int("driver.command_every", self.command_every, lo=1, hi=10000)
+        _int("driver.command_timeout_s", self.command_timeout_s, lo=1, hi=120)
+        _int("driver.osd_every", self.osd_every, lo=1, hi=10000)
+        for r in self.osd_requests:
+            _choice("driver.osd_requests", r, ("G", "C", "S", "P", "Y", "D"))
+        _num("driver.max_pitch_deg", self.max_pitch, positive=True, hi=math.pi / 2)
+        _num("driver.oms_depth_lookahead_m", self.oms_depth_lookahead, positive=True)
+        _num("driver.max_depth_m", self.max_depth, positive=True)
+        _num("driver.startup_timeout_s", self.startup_timeout_s, positive=True)
+        _num("driver.max_duration_s", self.max_duration_s, positive=True)
+        if self.command_every * self.period > self.command_timeout_s / 4.0:
+            raise ConfigError(
+                "driver.command_every",
+                f"{self.command_every} ticks = {self.command_every * self.period:g} s is not well before the "
+                f"{self.command_timeout_s} s command timeout (at most a quarter of it)",
+            )
+
+    @property
+    def period(self) -> float:
+        return 1.0 / self.rate_hz
+
+
+@dataclass(frozen=True)
+class MissionConfig:
+    """A complete backseat mission."""
+
+    name: str
+    waypoints: tuple[Waypoint, ...]
+    speed: float = 1.5
+    acceptance_radius: float = 5.0
+    switching: str = "sphere"
+    origin: tuple[float, float] | None = None
+    geodesy: str = "flat-earth"
+    on_complete: str = "handback"
+    law: str = "afxtlos"
+    law_params: Mapping[str, Mapping[str, float]] = field(default_factory=dict)
+    driver: DriverConfig = field(default_factory=DriverConfig)
+    watchdog: WatchdogConfig = field(default_factory=WatchdogConfig)
+    iver: IverConfig = field(default_factory=IverConfig)
+    omp: OmpConfig = field(default_factory=OmpConfig)
+    fsync: bool = True
+
+    def __post_init__(self):
+        if len(self.waypoints) < 2:
+            raise ConfigError("mission.waypoints", f"need at least 2 waypoints, got {len(self.waypoints)}")
+        _num("mission.speed_mps", self.speed, positive=True, hi=10.0)
+        _num("mission.acceptance_radius_m", self.acceptance_radius, positive=True)
+        _choice("mission.geodesy", self.geodesy, PROJECTIONS)
+        _choice("mission.on_complete", self.on_complete, ON_COMPLETE)
+        for i, wp in enumerate(self.waypoints):
+            _num(f"mission.waypoints[{i}].lat_deg", wp.lat_deg, lo=-85.0, hi=85.0)
+            _num(f"mission.waypoints[{i}].lon_deg", wp.lon_deg, lo=-180.0, hi=180.0)
+            _num(f"mission.waypoints[{i}].depth_m", wp.depth, lo=0.0, hi=self.driver.max_depth)
+
+    @property
+    def frame(self) -> LocalFrame:
+        lat0, lon0 = self.origin if self.origin is not None else (self.waypoints[0].lat_deg, self.waypoints[0].lon_deg)
+        return LocalFrame(lat0, lon0, projection=self.geodesy)
+
+    def waypoints_ned(self) -> np.ndarray:
+        fr = self.frame
+        return np.array([fr.to_ned(w.lat_deg, w.lon_deg, w.depth) for w in self.waypoints])
+
+    def make_law(self, name: str | None = None):
+        """``(law, params)`` of the registered law ``name`` (default: the mission's) with the file's gains."""
+        from auvguide.guidance import get_law
+
+        name = self.law if name is None else name
+        law = get_law(name)
+        overrides = dict(self.law_params.get(name, {}))
+        known = {f.name for f in fields(law.params_type)}
+        for k in overrides:
+            if k not in known:
+                raise ConfigError(f"guidance.{name}.{k}", f"unknown parameter (known: {', '.join(sorted(known))})")
+        try:
+            return law, law.default_params(**overrides)
+        except ConfigError as exc:
+            raise ConfigError(f"guidance.{name}.{exc.field}", str(exc).split(": ", 1)[-1]) from None
+
+    def make_policy(self):
+        from auvguide.paths.switching import make_policy
+
+        return make_policy(self.switching, R=self.acceptance_radius)
+
+
+_DEG_KEYS = {"M_alpha", "M_beta", "M_theta", "epsilon", "alpha_hat0", "beta_hat0"}
+
+
+def _law_params(table: Mapping) -> dict[str, dict[str, float]]:
+    out: dict[str, dict[str, float]] = {}
+    for law, params in table.items():
+        if law == "law":
+            continue
+        params = _table(f"guidance.{law}", params)
+        d: dict[str, float] = {}
+        for k, v in params.items():
+            if k.endswith("_deg"):
+                base = k[: -len("_deg")]
+                d[base] = math.radians(_num(f"guidance.{law}.{k}", v))
+            else:
+                if k in _DEG_KEYS:
+                    raise ConfigError(f"guidance.{law}.{k}", f"is an angle: write it as {k}_deg")
+                d[k] = v if isinstance(v, bool) else _num(f"guidance.{law}.{k}", v)
+        out[law] = d
+    return out
+
+
+def mission_from_dict(doc: Mapping) -> MissionConfig:
+    """Build and validate a :class:`MissionConfig` from a parsed TOML document."""
+    _no_unknown("", doc, ("mission", "guidance", "driver", "watchdog", "iver", "omp", "log"))
+    m = _table("mission", doc.get("mission", {}))
+    _no_unknown("mission", m, ("name", "speed_mps", "acceptance_radius_m", "switching", "origin", "geodesy",
+                               "on_complete", "waypoints"))
+    wps_raw = m.get("waypoints")
+    if not isinstance(wps_raw, list):
+        raise ConfigError("mission.waypoints", "must be an array of tables {lat_deg, lon_deg, depth_m}")
+    wps = []
+    for i, w in enumerate(wps_raw):
+        w = _table(f"mission.waypoints[{i}]", w)
+        _no_unknown(f"mission.waypoints[{i}]", w, ("lat_deg", "lon_deg", "depth_m"))
+        for k in ("lat_deg", "lon_deg", "depth_m"):
+            if k not in w:
+                raise ConfigError(f"mission.waypoints[{i}].{k}", "is required")
+        wps.append(Waypoint(_num(f"mission.waypoints[{i}].lat_deg", w["lat_deg"]),
+                            _num(f"mission.waypoints[{i}].lon_deg", w["lon_deg"]),
+                            _num(f"mission.waypoints[{i}].depth_m", w["depth_m"])))
+    origin = None
+    if "origin" in m:
+        o = _table("mission.origin", m["origin"])
+        _no_unknown("mission.origin", o, ("lat_deg", "lon_deg"))
+        origin = (_num("mission.origin.lat_deg", o.get("lat_deg")), _num("mission.origin.lon_deg", o.get("lon_deg")))
+    g = _table("guidance", doc.get("guidance", {}))
+    d = dict(_table("driver", doc.get("driver", {})))
+    dkw: dict[str, Any] = {}
+    for k, v in d.items():
+        if k in ("max_pitch_deg",):
+            dkw["max_pitch"] = math.radians(_num(f"driver.{k}", v))
+        elif k in ("oms_depth_lookahead_m", "max_depth_m"):
+            dkw[k[:-2]] = v
+        elif k == "osd_requests":
+            dkw[k] = tuple(v)
+        elif k in {f.name for f in fields(DriverConfig)} and k not in ("max_pitch", "oms_depth_lookahead", "max_depth"):
+            dkw[k] = v
+        else:
+            raise ConfigError(f"driver.{k}", "unknown key")
+    wd = _table("watchdog", doc.get("watchdog", {}))
+    _no_unknown("watchdog", wd, [f.name for f in fields(WatchdogConfig)])
+    iv = _table("iver", doc.get("iver", {}))
+    _no_unknown("iver", iv, [f.name for f in fields(IverConfig)])
+    om = dict(_table("omp", doc.get("omp", {})))
+    okw: dict[str, Any] = {}
+    for k, v in om.items():
+        if k == "fin_max_deg":
+            okw["fin_max"] = math.radians(_num("omp.fin_max_deg", v))
+        elif k in {f.name for f in fields(OmpConfig)} and k != "fin_max":
+            okw[k] = v
+        else:
+            raise ConfigError(f"omp.{k}", "unknown key")
+    lg = _table("log", doc.get("log", {}))
+    _no_unknown("log", lg, ("fsync",))
+    try:
+        iver = IverConfig(**iv)
+    except ConfigError as exc:
+        raise ConfigError(f"iver.{exc.field}", str(exc).split(": ", 1)[-1]) from None
+    name = m.get("name", "mission")
+    if not isinstance(name, str) or not name:
+        raise ConfigError("mission.name", "must be a non-empty string")
+    law = g.get("law", "afxtlos")
+    if not isinstance(law, str):
+        raise ConfigError("guidance.law", "must be a law name")
+    cfg = MissionConfig(
+        name=name,
+        waypoints=tuple(wps),
+        speed=m.get("speed_mps", 1.5),
+        acceptance_radius=m.get("acceptance_radius_m", 5.0),
+        switching=m.get("switching", "sphere"),
+        origin=origin,
+        geodesy=m.get("geodesy", "flat-earth"),
+        on_complete=m.get("on_complete", "handback"),
+        law=law,
+        law_params=_law_params(g),
+        driver=DriverConfig(**dkw),
+        watchdog=WatchdogConfig(**wd),
+        iver=iver,
+        omp=OmpConfig(**okw),
+        fsync=bool(lg.get("fsync", True)),
+    )
+    cfg.make_law()  # unknown law or bad gains fail here, naming the key
+    cfg.make_policy()
+    return cfg
+
+
+def load_mission(path: str | Path) -> MissionConfig:
+    p = Path(path)
+    try:
+        doc = tomllib.loads(p.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ConfigError("mission", f"file not found: {p}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError("mission", f"{p}: not valid TOML: {exc}") from None
+    return mission_from_dict(doc)
+
+
+def field_mission_waypoints(lat0: float = 40.4237, lon0: float = -86.9212, leg: float = 100.0,
+                            depth: float = 2.0) -> list[tuple[float, float, float]]:
+    """The paper's field mission shape: surface start, two waypoints at ``depth``, surface end,
+    legs of ``leg`` m (north, east, south), as (lat_deg, lon_deg, depth_m)."""
+    fr = LocalFrame(lat0, lon0)
+    ned = [(0.0, 0.0, 0.0), (leg, 0.0, depth), (leg, leg, depth), (0.0, leg, 0.0)]
+    out = []
+    for x, y, z in ned:
+        lat, lon = fr.to_geodetic(x, y)
+        out.append((round(lat, 7), round(lon, 7), z))
+    return out
+
+
+def example_config(law: str = "afxtlos", mode: str = "oms") -> str:
+    """A complete mission file: the paper's field mission shape and field-table gains."""
+    wps = "\n".join(
+        f"  {{ lat_deg = {lat:.7f}, lon_deg = {lon:.7f}, depth_m = {z:.1f} }},"
+        for lat, lon, z in field_mission_waypoints()
+    )
+    return f'''# auvguide backseat mission (TOML). Units: SI unless the key says otherwise (_deg, _kn, _ft).
+# Waypoints are WGS-84 latitude/longitude and depth; local NED about the origin (default: first waypoint).
+
+[mission]
+name = "field-straight"
+speed_mps = 1.5              # commanded speed through the water (OMS speed is sent in knots)
+acceptance_radius_m = 5.0    # waypoint acceptance sphere (paper eq. wpt_acceptance_R)
+switching = "sphere"         # auvguide.paths.switching policy name
+geodesy = "flat-earth"       # or "ltp" (exact local tangent plane); see docs/backseat.md for the error
+on_complete = "handback"     # handback | surface | stop
+# origin = {{ lat_deg = 40.4237, lon_deg = -86.9212 }}
+waypoints = [
+{wps}
+]
+
+[guidance]
+law = "{law}"                # los | ilos | alos | fxtlos | afxtlos | tvld-afxtlos
+
+# Gains: the paper's field table ("Setups of ALOS, AFxTLOS, and TVLD-AFxTLOS guidance in field tests").
+[guidance.alos]
+Delta_h = 30.0
+Delta_v = 30.0
+gamma_h = 0.002
+gamma_v = 0.002
+
+[guidance.afxtlos]
+Delta_h = 30.0
+Delta_v = 30.0
+gamma_h = 0.002
+gamma_v = 0.002
+k1 = 1.0
+k2 = 1.0
+mu = 2.0
+
+[guidance.tvld-afxtlos]
+Delta_h_max = 50.0
+Delta_h_min = 30.0
+Delta_v_max = 50.0
+Delta_v_min = 30.0
+k_Delta_y = 1.0
+k_Delta_z = 1.0
+gamma_h = 0.002
+gamma_v = 0.002
+k1 = 1.0
+k2 = 1.0
+mu = 2.0
+
+[guidance.fxtlos]            # crab angles measured from the DVL
+Delta_h = 30.0
+Delta_v = 30.0
+k1 = 1.0
+k2 = 1.0
+mu = 2.0
+
+[guidance.los]
+Delta_h = 30.0
+Delta_v = 30.0
+
+[guidance.ilos]
+Delta_h = 30.0
+Delta_v = 30.0
+
+[driver]
+rate_hz = 5.0                # the paper ran its guidance at 5 Hz
+mode = "{mode}"                # oms: heading/depth/speed to the frontseat's loops; omp: backseat PIDs, fin bytes
+command_every = 1            # ticks between motion commands (<= timeout / 4)
+command_timeout_s = 5        # OMS/OMP timeout field (0-120 s)
+osd_every = 1                # ticks between $OSD data requests
+osd_requests = ["G", "C", "S", "P", "D"]
+max_pitch_deg = 20.0         # OMS max pitch
+oms_depth_lookahead_m = 10.0 # OMS depth target z - L tan(theta_d)
+max_depth_m = 10.0
+startup_timeout_s = 30.0
+max_duration_s = 1800.0
+
+[watchdog]
+nav_timeout_s = 2.0          # navigation older than this -> safe action
+loop_timeout_s = 1.0         # guidance loop stalled this long -> safe action
+action = "handback"          # handback | surface | stop
+exit_after_s = 10.0
+
+[iver]
+remote_helm_major = 5        # OMS depth in feet below version 5, metres from 5
+osi_depth_unit = "ft"
+compass_depth_unit = "ft"
+require_checksum = true
+
+[omp]                        # only for mode = "omp"
+heading_Kp = 2.0
+heading_Kd = 1.0
+heading_Ki = 0.05
+pitch_Kp = 2.0
+pitch_Kd = 1.0
+pitch_Ki = 0.05
+fin_max_deg = 20.0
+rudder_sign = 1
+stern_sign = 1
+motor_byte_per_mps = 40.0
+
+[log]
+fsync = true                 # fsync every cycle: a power cut loses at most the last cycle
+'''

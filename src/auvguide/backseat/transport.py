@@ -1,0 +1,171 @@
+"""Serial transport through pyserial URLs: a real device (``/dev/ttyUSB0``, 19200 8N1 by default),
+``socket://host:port`` (a TCP client, e.g. to ``auvguide frontseat-sim``) and ``loop://``.
+
+:class:`Link` never raises out of ``read_lines`` / ``write``: a lost link (a ``SerialException`` or
+``OSError``: the peer closed the socket, the USB adapter vanished) closes the port, is counted, and
+``poll`` re-opens it every ``reconnect_interval_s`` (wall time). Bytes are split into lines by
+:class:`~auvguide.backseat.nmea.LineSplitter`; a partial line is kept across reads and dropped on
+reconnection (its start was lost).
+"""
+
+from __future__ import annotations
+
+import select
+import time
+from dataclasses import dataclass, field
+
+import serial
+
+from auvguide.backseat.nmea import Garbage, LineSplitter
+
+
+@dataclass
+class LinkStats:
+    opens: int = 0
+    open_failures: int = 0
+    disconnects: int = 0
+    bytes_in: int = 0
+    bytes_out: int = 0
+    write_failures: int = 0
+    last_error: str = ""
+    events: list = field(default_factory=list)
+
+
+class Link:
+    """One serial link. ``url`` is anything ``serial.serial_for_url`` opens."""
+
+    def __init__(self, url: str, *, baudrate: int = 19200, reconnect_interval_s: float = 1.0,
+                 write_timeout_s: float = 1.0, clock=time.monotonic):
+        self.url = url
+        self.baudrate = int(baudrate)
+        self.reconnect_interval_s = float(reconnect_interval_s)
+        self.write_timeout_s = float(write_timeout_s)
+        self._clock = clock
+        self._ser: serial.SerialBase | None = None
+        self._next_try = -1e300
+        self.splitter = LineSplitter()
+        self.stats = LinkStats()
+
+    # -- state ---------------------------------------------------------------------------------
+
+    @property
+    def connected(self) -> bool:
+        return self._ser is not None
+
+    def _event(self, kind: str, detail: str) -> None:
+        self.stats.events.append((kind, detail))
+
+    def pop_events(self) -> list:
+        ev, self.stats.events = self.stats.events, []
+        return ev
+
+    def open(self) -> bool:
+        """Try to open now; True when connected."""
+        if self._ser is not None:
+            return True
+        try:
+            self._ser = serial.serial_for_url(
+                self.url, baudrate=self.baudrate, bytesize=serial.EIGHTBITS, parity=serial.PARITY_NONE,
+                stopbits=serial.STOPBITS_ONE, timeout=0, write_timeout=self.write_timeout_s,
+            )
+        except (serial.SerialException, OSError, ValueError) as exc:
+            self.stats.open_failures += 1
+            self.stats.last_error = str(exc)
+            self._next_try = self._clock() + self.reconnect_interval_s
+            return False
+        sock = getattr(self._ser, "_socket", None)  # socket://: no Nagle delay on small sentences
+        if sock is not None:
+            try:
+                import socket
+
+                sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+            except OSError:
+                pass
+        self.splitter.reset()
+        self.stats.opens += 1
+        self._event("link_open", self.url)
+        return True
+
+    def poll(self) -> bool:
+        """Re-open a lost link when its retry time has come; True when connected."""
+        if self._ser is None and self._clock() >= self._next_try:
+            self.open()
+        return self._ser is not None
+
+    def _lost(self, exc: BaseException) -> None:
+        self.stats.disconnects += 1
+        self.stats.last_error = str(exc)
+        self._event("link_lost", str(exc))
+        try:
+            if self._ser is not None:
+                self._ser.close()
+        except Exception:  # noqa: BLE001 - closing a dead port may fail in any way
+            pass
+        self._ser = None
+        self.splitter.reset()
+        self._next_try = self._clock() + self.reconnect_interval_s
+
+    def close(self) -> None:
+        if self._ser is not None:
+            try:
+                self._ser.close()
+            finally:
+                self._ser = None
+
+    # -- I/O -----------------------------------------------------------------------------------
+
+    def wait_readable(self, timeout_s: float) -> bool:
+        """Block up to ``timeout_s`` (wall) until bytes may be read. Uses ``select`` on ports with a
+        file descriptor (sockets, ttys); sleeps briefly otherwise (``loop://``)."""
+        if self._ser is None:
+            time.sleep(max(0.0, min(timeout_s, 0.01)))
+            return False
+        try:
+            fd = self._ser.fileno()
+        except Exception:  # noqa: BLE001 - loop:// and others have no descriptor
+            fd = None
+        if fd is None:
+            try:
+                if self._ser.in_waiting:
+                    return True
+            except Exception:  # noqa: BLE001
+                return False
+            time.sleep(max(0.0, min(timeout_s, 0.002)))
+            return False
+        try:
+            r, _, _ = select.select([fd], [], [], max(0.0, timeout_s))
+        except (OSError, ValueError):
+            return False
+        return bool(r)
+
+    def read_lines(self) -> list[bytes | Garbage]:
+        """All complete lines available now (non-blocking)."""
+        if self._ser is None:
+            return []
+        out: list[bytes | Garbage] = []
+        try:
+            for _ in range(64):
+                data = self._ser.read(4096)
+                if not data:
+                    break
+                self.stats.bytes_in += len(data)
+                out.extend(self.splitter.feed(data))
+                if len(data) < 4096:
+                    break
+        except (serial.SerialException, OSError) as exc:
+            self._lost(exc)
+        return out
+
+    def write(self, data: bytes) -> bool:
+        """Write all of ``data``; False (and the link marked lost) on failure."""
+        if self._ser is None:
+            self.stats.write_failures += 1
+            return False
+        try:
+            n = self._ser.write(data)
+        except (serial.SerialException, OSError) as exc:
+            self.stats.write_failures += 1
+            self._lost(exc)
+            return False
+        self.stats.bytes_out += len(data) if n is None else int(n)
+        return True

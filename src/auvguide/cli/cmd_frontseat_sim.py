@@ -1,0 +1,77 @@
+"""``auvguide frontseat-sim``: a simulated Iver frontseat (REMUS 100 stand-in) on a TCP port.
+
+    auvguide frontseat-sim --listen 127.0.0.1:PORT [--faults SPEC] [--log DIR] [--lockstep] [--time-scale X]
+
+The backseat connects with ``--port socket://127.0.0.1:PORT``. Port 0 picks a free port; with
+``--port-file`` the chosen port is written there once listening. Faults, e.g.
+``--faults latency=0.4,drop=0.05,corrupt=0.1,gps_jump=8,dr_drift=0.03,cut_at=60,cut_for=30,seed=1``.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import signal
+
+
+def register(sub) -> None:
+    p = sub.add_parser("frontseat-sim", help="simulated Iver frontseat serving Remote Helm NMEA over TCP",
+                       description=__doc__.split("\n\n", 1)[0])
+    p.add_argument("--listen", required=True, help="HOST:PORT to listen on (127.0.0.1:0 = any free port)")
+    p.add_argument("--port-file", help="write the listening port to this file")
+    p.add_argument("--faults", default="", help="fault spec key=value,... (see module docs)")
+    p.add_argument("--log", help="log directory for frontseat.csv and frontseat_events.jsonl")
+    p.add_argument("--lockstep", action="store_true", help="advance one backseat period per $OSD, answer $ACK,8")
+    p.add_argument("--time-scale", type=float, default=1.0, help="free-running speed-up over real time")
+    p.add_argument("--duration", type=float, default=math.inf, help="stop after this many simulated seconds")
+    p.add_argument("--origin", default="40.4237,-86.9212", help="launch point LAT,LON (deg)")
+    p.add_argument("--heading-deg", type=float, default=0.0, help="initial heading (deg)")
+    p.add_argument("--current", type=float, default=0.0, help="current speed (m/s)")
+    p.add_argument("--current-dir-deg", type=float, default=150.0, help="direction the current flows towards (deg)")
+    p.add_argument("--rate-hz", type=float, default=5.0, help="$OSI, compass and DVL rate (Hz)")
+    p.add_argument("--gps-hz", type=float, default=1.0, help="$GPRMC rate (Hz)")
+    p.add_argument("--backseat-hz", type=float, default=5.0, help="backseat rate (lockstep: period per $OSD)")
+    p.add_argument("--remote-helm-major", type=int, default=5, help="Remote Helm major version (OMS depth unit)")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from auvguide.backseat.frontseat import FaultSpec, FrontseatConfig, FrontseatSim, rate_to_steps
+    from auvguide.backseat.iver import IverConfig
+    from auvguide.core.errors import ConfigError
+
+    host, _, port_s = args.listen.rpartition(":")
+    if not host or not port_s.isdigit():
+        raise ConfigError("--listen", f"must be HOST:PORT, got {args.listen!r}")
+    try:
+        lat0, lon0 = (float(v) for v in args.origin.split(","))
+    except ValueError:
+        raise ConfigError("--origin", f"must be LAT,LON, got {args.origin!r}") from None
+    h = 0.05
+    every = rate_to_steps(args.rate_hz, h, "--rate-hz")
+    cfg = FrontseatConfig(
+        origin=(lat0, lon0), psi0=math.radians(args.heading_deg), h=h, osi_every=every, compass_every=every,
+        dvl_every=every, gps_every=rate_to_steps(args.gps_hz, h, "--gps-hz"), log_every=every,
+        steps_per_osd=rate_to_steps(args.backseat_hz, h, "--backseat-hz"), time_scale=args.time_scale,
+        lockstep=args.lockstep, current=args.current, current_dir=math.radians(args.current_dir_deg),
+        iver=IverConfig(remote_helm_major=args.remote_helm_major), faults=FaultSpec.parse(args.faults),
+        duration_s=args.duration,
+    )
+    sim = FrontseatSim(cfg, log_dir=args.log)
+
+    def _term(signum, frame):  # SIGTERM ends the run like Ctrl-C (logs closed)
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, _term)
+
+    def ready(port: int) -> None:
+        print(f"frontseat-sim: listening on {host}:{port}", flush=True)
+        if args.port_file:
+            tmp = args.port_file + ".tmp"
+            with open(tmp, "w") as f:
+                f.write(f"{port}\n")
+            os.replace(tmp, args.port_file)
+
+    counts = sim.serve(host, int(port_s), ready=ready)
+    print(f"frontseat-sim: t = {sim.t:.1f} s, " + ", ".join(f"{k} {v}" for k, v in counts.items()), flush=True)
+    return 0
