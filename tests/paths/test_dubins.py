@@ -16,6 +16,7 @@ from auvguide.paths.dubins import (
     dubins_3d,
     dubins_lengths,
     dubins_shortest,
+    dubins_waypoints,
     dubins_word,
     dubins_words,
     paper_curved_path,
@@ -337,3 +338,19 @@ def test_3d_paths_reach_the_goal_within_the_bound(start, goal, r, gmax, helix_on
         np.testing.assert_allclose(p[0], start[:3], atol=1e-12)
         step = np.linalg.norm(np.diff(p, axis=0), axis=1)
         assert np.all(step <= path.length / 9.0 * (1 + 1e-9) + scale)
+
+
+def test_generic_waypoints_match_the_paper_helper_and_validate():
+    a = paper_curved_waypoints(word="LRL", helix_on="last")
+    b = dubins_waypoints((0, 0, 0, 0), (0, 0, 100, math.pi), 20.0, word="LRL", helix_on="last")
+    np.testing.assert_array_equal(a, b)
+    # a translated, rotated problem gives the same waypoints, translated and rotated
+    c, s = math.cos(0.7), math.sin(0.7)
+    w = dubins_waypoints((10.0, -5.0, 2.0, 0.7), (10.0, -5.0, 102.0, 0.7 + math.pi), 20.0, word="LRL",
+                         helix_on="last")
+    rot = np.column_stack([c * a[:, 0] - s * a[:, 1] + 10.0, s * a[:, 0] + c * a[:, 1] - 5.0, a[:, 2] + 2.0])
+    np.testing.assert_allclose(w, rot, atol=1e-9)
+    with pytest.raises(ConfigError, match="spacing"):
+        dubins_waypoints((0, 0, 0, 0), (0, 0, 0, 0), 20.0)  # zero-length path
+    with pytest.raises(ConfigError, match="spacing"):
+        dubins_waypoints((0, 0, 0, 0), (100, 0, 0, 0), 20.0, spacing=4.0, acceptance_radius=4.0)

@@ -606,6 +606,48 @@ def paper_curved_path(params: CurvedPathParams | None = None, **overrides) -> Du
     )
 
 
+def dubins_waypoints(
+    start,
+    goal,
+    radius: float,
+    *,
+    spacing: float = 10.0,
+    acceptance_radius: float = 8.0,
+    gamma_max: float = math.radians(15.0),
+    word: str | None = None,
+    words: Sequence[str] = WORDS,
+    helix_on: str = "first",
+    helix_mode: str = "turns",
+    tie_rtol: float = 1e-9,
+) -> np.ndarray:
+    """Waypoints (N x 3, NED m) sampled from :func:`dubins_3d` every ``spacing`` m of 3-D arc length.
+
+    ``start``/``goal`` = ``(x, y, z, psi)``; the other arguments as in :func:`dubins_3d`. Raises
+    :class:`ConfigError` (field ``spacing``) unless ``spacing > acceptance_radius`` and every distance
+    between consecutive waypoints (a chord, shorter than the arc on a turn) exceeds
+    ``acceptance_radius``, and if fewer than two waypoints result.
+    """
+    spacing = require_positive("spacing", spacing)
+    R = require_positive("acceptance_radius", acceptance_radius)
+    if not spacing > R:
+        raise ConfigError("spacing", f"must exceed the acceptance radius ({R} m), got {spacing} m")
+    path = dubins_3d(
+        start, goal, radius, gamma_max=gamma_max, word=word, words=words,
+        helix_on=helix_on, helix_mode=helix_mode, tie_rtol=tie_rtol,
+    )
+    wpts, _ = path.sample(spacing)
+    if len(wpts) < 2 or path.length <= 0.0:
+        raise ConfigError("spacing", f"the path ({path.length:.3f} m) leaves fewer than two distinct waypoints")
+    chords = np.linalg.norm(np.diff(wpts, axis=0), axis=1)
+    if not np.all(chords > R):
+        raise ConfigError(
+            "spacing",
+            f"consecutive waypoints {chords.min():.3f} m apart, not more than the acceptance radius "
+            f"{R} m; increase spacing",
+        )
+    return wpts
+
+
 def paper_curved_waypoints(params: CurvedPathParams | None = None, **overrides) -> np.ndarray:
     """Waypoints (N x 3, NED m) of the paper's curved scenario, sampled from :func:`paper_curved_path`.
 
@@ -615,18 +657,19 @@ def paper_curved_waypoints(params: CurvedPathParams | None = None, **overrides) 
     consecutive waypoints are not farther apart than ``acceptance_radius``.
     """
     p = _curved_params(params, overrides)
-    path = paper_curved_path(p)
-    wpts, _ = path.sample(p.spacing)
-    if len(wpts) < 2:
-        raise ConfigError("spacing", f"{p.spacing} m leaves fewer than two waypoints")
-    chords = np.linalg.norm(np.diff(wpts, axis=0), axis=1)
-    if not np.all(chords > p.acceptance_radius):
-        raise ConfigError(
-            "spacing",
-            f"consecutive waypoints {chords.min():.3f} m apart, not more than the acceptance radius "
-            f"{p.acceptance_radius} m; increase spacing",
-        )
-    return wpts
+    return dubins_waypoints(
+        (0.0, 0.0, 0.0, 0.0),
+        (0.0, 0.0, p.depth, p.heading_change),
+        p.radius,
+        spacing=p.spacing,
+        acceptance_radius=p.acceptance_radius,
+        gamma_max=p.gamma_max,
+        word=p.word,
+        words=p.words,
+        helix_on=p.helix_on,
+        helix_mode=p.helix_mode,
+        tie_rtol=p.tie_rtol,
+    )
 
 
 def _curved_params(params, overrides) -> CurvedPathParams:
@@ -653,4 +696,5 @@ __all__ = [
     "dubins_3d",
     "paper_curved_path",
     "paper_curved_waypoints",
+    "dubins_waypoints",
 ]
