@@ -92,6 +92,10 @@ def test_kernel_layouts():
 def test_make_policy():
     assert make_policy("mss-sphere", R=5.0) == MssAcceptanceSphere(5.0)
     assert make_policy("sphere-or-passed-end", R=4.0, R_pass=0.5) == SphereOrPassedEnd(4.0, 0.5)
+    assert make_policy("mss", R=5.0) == MssAcceptanceSphere(5.0)
+    assert make_policy("along-track", R=2.0) == PassedEnd(2.0)
+    assert make_policy("sphere-or-passed", R=4.0) == SphereOrPassedEnd(4.0)
+    assert make_policy("circle-or-passed", R=4.0) == CircleOrPassedEnd(4.0)
     with pytest.raises(ConfigError) as exc:
         make_policy("nope", R=1.0)
     assert exc.value.field == "switching"

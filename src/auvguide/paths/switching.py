@@ -73,6 +73,7 @@ __all__ = [
     "SphereOrPassedEnd",
     "CircleOrPassedEnd",
     "POLICIES",
+    "POLICY_ALIASES",
     "make_policy",
     "SwitchState",
     "SwitchUpdate",
@@ -300,12 +301,23 @@ POLICIES: dict[str, type[SwitchingPolicy]] = {
 }
 
 
+POLICY_ALIASES: dict[str, str] = {
+    "mss": "mss-sphere",
+    "along-track": "passed-end",
+    "sphere-or-passed": "sphere-or-passed-end",
+    "circle-or-passed": "circle-or-passed-end",
+}
+"""Short names accepted by :func:`make_policy` (the scenario schema's spellings)."""
+
+
 def make_policy(name: str, **kwargs) -> SwitchingPolicy:
-    """The policy called ``name`` (see :data:`POLICIES`) built with ``kwargs`` (``R``, ``R_pass``)."""
+    """The policy called ``name`` (see :data:`POLICIES`, :data:`POLICY_ALIASES`) built with ``kwargs``
+    (``R``, ``R_pass``)."""
     try:
-        cls = POLICIES[name]
-    except KeyError:
-        raise ConfigError("switching", f"unknown switching policy {name!r}; known: {', '.join(POLICIES)}") from None
+        cls = POLICIES[POLICY_ALIASES.get(name, name)]
+    except (KeyError, TypeError):
+        known = ", ".join([*POLICIES, *POLICY_ALIASES])
+        raise ConfigError("switching", f"unknown switching policy {name!r}; known: {known}") from None
     try:
         return cls(**kwargs)
     except TypeError as exc:
