@@ -199,6 +199,6 @@ class SimulationResult:
                 header = first[len(_CSV_PREFIX):] if first.startswith(_CSV_PREFIX) else None
                 if header is None:
                     f.seek(0)
-                df = pd.read_csv(f, float_precision="round_trip")
+                df = pd.read_csv(f)
             return cls._from_header({c: df[c].to_numpy(dtype=float) for c in df.columns}, header)
         raise ConfigError("path", f"unknown result format {p.suffix!r}; use .parquet or .csv")
