@@ -49,9 +49,9 @@ class ALOSParams:
     Delta_v: float = 20.0
     """``Delta_v`` (m, > 0): vertical look-ahead distance in theta_d = pi_v + alpha_hat + atan(z_e/Delta_v)."""
     gamma_h: float = 0.002
-    """``gamma_h`` (1/(m s), > 0): adaptation gain of beta_hat (horizontal crab angle)."""
+    """``gamma_h`` (rad/(m s), > 0): adaptation gain of beta_hat (horizontal crab angle), beta_hat update."""
     gamma_v: float = 0.002
-    """``gamma_v`` (1/(m s), > 0): adaptation gain of alpha_hat (vertical crab angle)."""
+    """``gamma_v`` (rad/(m s), > 0): adaptation gain of alpha_hat (vertical crab angle), alpha_hat update."""
     M_theta: float = math.radians(20.0)
     """``M_theta`` (rad, > 0): projection bound of both estimates (MSS: 20 deg), eq. (AFxTLOS-projection)."""
     epsilon: float = 1e-3
