@@ -203,7 +203,7 @@ def reproduce(
         for seed in range(seeds):
             for r in runs:
                 result = simulate_prepared(prepared[r.label], seed) if simulate_case is None else simulate_case(prepared[r.label], seed)
-                metrics = compute_metrics(result)
+                metrics = compute_metrics(result, n_waypoints=len(prepared[r.label].waypoints))
                 per_run[r.label].append(metrics)
                 result.save(tmp / "traces" / f"{r.label}_seed{seed}.parquet")
                 if seed == 0:

@@ -148,7 +148,7 @@ class PathSpec:
     max_flight_path_angle_deg: float = _doc("dubins: bound on the climb/descent angle (deg)", default=15.0)
     spacing_m: float = _doc("dubins: distance between sampled waypoints (m); must exceed the acceptance radius", default=10.0)
     word: str = _doc("dubins: 2-D word ('shortest' or LSL, RSR, LSR, RSL, RLR, LRL)", default="shortest")
-    helix: str = _doc("dubins: where extra helical turns go when the descent needs length ('first' or 'last' arc)", default="first")
+    helix: str = _doc("dubins: where extra helical turns go when the descent needs length ('first', 'middle' or 'last' arc)", default="first")
 
     def __post_init__(self):
         _choice("kind", self.kind, PATH_KINDS)
@@ -166,17 +166,17 @@ class PathSpec:
         if not 0 < self.max_flight_path_angle_deg < 90:
             raise ConfigError("max_flight_path_angle_deg", f"must be in (0, 90), got {self.max_flight_path_angle_deg}")
         _choice("word", self.word, ("shortest", "LSL", "RSR", "LSR", "RSL", "RLR", "LRL"))
-        _choice("helix", self.helix, ("first", "last"))
+        _choice("helix", self.helix, ("first", "middle", "last"))
 
 
-SWITCH_POLICIES = ("sphere", "mss", "along-track", "sphere-or-passed", "circle-or-passed")
+SWITCH_POLICIES = ("sphere", "circle", "mss", "along-track", "sphere-or-passed", "circle-or-passed")
 
 
 @dataclass(frozen=True)
 class SwitchingSpec:
     policy: str = _doc(
         "'sphere' (paper eq. wpt_acceptance_R), 'mss' (ALOS3D: applied one call late), 'along-track' (passed the end), "
-        "'sphere-or-passed' (sphere, with a passed-the-end fallback), 'circle-or-passed' (horizontal circle + fallback)",
+        "'sphere-or-passed' (sphere, with a passed-the-end fallback), 'circle' (horizontal circle), 'circle-or-passed'",
         default="sphere",
     )
     radius_m: float = _doc("acceptance radius R (m)", default=4.0)
@@ -250,37 +250,44 @@ CURRENT_KINDS = ("paper", "mss-demo", "constant", "gauss-markov", "none")
 
 @dataclass(frozen=True)
 class CurrentSpec:
-    kind: str = _doc("'paper' (section Simulation), 'mss-demo', 'constant', 'gauss-markov' or 'none'", default="paper")
-    speed_m_s: float = _doc("horizontal current speed (m/s) (paper: 0.5)", default=0.5)
-    direction_deg: float = _doc("direction the current flows TOWARDS (deg from north), MSS betaVc (paper: 150)", default=150.0)
-    direction_convention: str = _doc("'towards' (MSS betaVc) or 'from' (meteorological)", default="towards")
-    change_at_s: float = _doc("paper/mss-demo: time after which the current becomes time-varying (s); the paper: half the run", default=150.0)
-    speed_change_m_s: float = _doc("paper: mean added to the speed after the change (m/s)", default=0.15)
+    kind: str = _doc("'paper' (section Simulation), 'mss-demo' (MSS SIMremus100 method 4), 'constant', 'gauss-markov' or 'none'", default="paper")
+    speed_m_s: float = _doc("horizontal current speed (m/s) (paper: 0.5); the mean for 'gauss-markov'", default=0.5)
+    direction_deg: float = _doc("current direction (deg from north) (paper: 150)", default=150.0)
+    direction_convention: str = _doc("'towards' (MSS betaVc: where the water flows to) or 'from'", default="towards")
+    vertical_m_s: float = _doc("constant/gauss-markov: vertical current w_c (m/s, + down)", default=0.0)
+    change_at_s: float = _doc("paper: time after which the current becomes time-varying (s); the paper: 'half of the simulation'", default=150.0)
+    speed_reading: str = _doc("paper: 'added' (mean after the change = speed + speed_change, 0.65 m/s) or 'new-mean' (= speed_change)", default="added")
+    speed_change_m_s: float = _doc("paper: the 'average value of 0.15 m/s' of the speed noise", default=0.15)
     speed_std_m_s: float = _doc("paper: standard deviation of the speed noise after the change (m/s)", default=0.02)
     direction_after_deg: float = _doc("paper: mean direction after the change (deg)", default=160.0)
-    direction_std: float = _doc("paper: standard deviation of the direction noise after the change (unit: direction_std_unit)", default=0.1)
-    direction_std_unit: str = _doc("'deg' or 'rad' (the paper does not say)", default="deg")
-    noise: str = _doc("'per-sample' (drawn at each guidance sample, held between) or 'per-step' (each base step)", default="per-sample")
-    vertical: str = _doc("vertical disturbance: 'uniform-current' (heave current U[lo, hi], the literal reading), 'zero-mean-wave' or 'none'", default="uniform-current")
-    vertical_low_m_s: float = _doc("vertical disturbance lower bound (m/s)", default=0.4)
-    vertical_high_m_s: float = _doc("vertical disturbance upper bound (m/s)", default=0.8)
-    time_constant_s: float = _doc("gauss-markov: correlation time (s)", default=60.0)
+    direction_std: float = _doc("paper: standard deviation of the direction after the change, in direction_std_unit", default=0.1)
+    direction_std_unit: str = _doc("paper: 'deg' or 'rad' (the paper does not say)", default="deg")
+    noise: str = _doc("paper: 'per-sample' (a draw every guidance period, held), 'per-step' (every base step) or 'gauss-markov' (MSS-like filtered)", default="per-sample")
+    vertical: str = _doc("paper: 'uniform-current' (heave current U[low, high], mean 0.6: the literal reading), 'zero-mean-uniform', 'zero-mean-wave' or 'none'", default="uniform-current")
+    vertical_low_m_s: float = _doc("paper: vertical disturbance lower bound (m/s)", default=0.4)
+    vertical_high_m_s: float = _doc("paper: vertical disturbance upper bound (m/s)", default=0.8)
+    time_constant_s: float = _doc("gauss-markov: correlation time of the speed and direction (s)", default=60.0)
     sigma_m_s: float = _doc("gauss-markov: stationary standard deviation of the speed (m/s)", default=0.05)
+    sigma_direction_deg: float = _doc("gauss-markov: stationary standard deviation of the direction (deg)", default=0.0)
+    mss_variant: str = _doc("mss-demo: 'head' or '2024'", default="head")
 
     def __post_init__(self):
         _choice("kind", self.kind, CURRENT_KINDS)
         _positive("speed_m_s", self.speed_m_s, allow_zero=True)
         _choice("direction_convention", self.direction_convention, ("towards", "from"))
         _positive("change_at_s", self.change_at_s, allow_zero=True)
+        _choice("speed_reading", self.speed_reading, ("added", "new-mean"))
         _positive("speed_std_m_s", self.speed_std_m_s, allow_zero=True)
         _positive("direction_std", self.direction_std, allow_zero=True)
         _choice("direction_std_unit", self.direction_std_unit, ("deg", "rad"))
-        _choice("noise", self.noise, ("per-sample", "per-step"))
-        _choice("vertical", self.vertical, ("uniform-current", "zero-mean-wave", "none"))
+        _choice("noise", self.noise, ("per-sample", "per-step", "gauss-markov"))
+        _choice("vertical", self.vertical, ("uniform-current", "zero-mean-uniform", "zero-mean-wave", "none"))
         if self.vertical_high_m_s < self.vertical_low_m_s:
             raise ConfigError("vertical_high_m_s", "must be >= vertical_low_m_s")
         _positive("time_constant_s", self.time_constant_s)
         _positive("sigma_m_s", self.sigma_m_s, allow_zero=True)
+        _positive("sigma_direction_deg", self.sigma_direction_deg, allow_zero=True)
+        _choice("mss_variant", self.mss_variant, ("head", "2024"))
 
 
 @dataclass(frozen=True)

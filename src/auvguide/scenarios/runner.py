@@ -1,0 +1,320 @@
+"""From a validated scenario to simulator objects, and one run to its metrics.
+
+The only place where file units become SI/radians: ``_deg`` keys are converted here, once.
+
+* :func:`prepare_case` validates a scenario + law + overrides into a :class:`PreparedCase` (no run).
+* :func:`simulate_prepared` runs it for one seed (``numpy.random.default_rng(seed)`` owns all
+  randomness of the run).
+* :func:`run_case` is the sweep task: ``(scenario, law, overrides, seed) -> metrics dict``.
+* :func:`run_to_directory` is ``auvguide run``.
+
+Overrides are dotted keys of the scenario file (``switching.radius_m``, ``autopilot.heading.kp``,
+``current.speed_m_s``); ``guidance.<param>`` means the run's law (``guidance.k1``), and
+``guidance.<law>.<param>`` a named law.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import math
+import shutil
+import tempfile
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any, Mapping
+
+import numpy as np
+
+from auvguide.core.errors import ConfigError
+from auvguide.scenarios.schema import Scenario, law_params_from_table, parse_scenario
+
+_DEG = math.pi / 180.0
+
+
+@dataclass(frozen=True)
+class PreparedCase:
+    """Everything one run needs, validated: build once, run for many seeds."""
+
+    scenario_id: str
+    law_name: str
+    waypoints: np.ndarray
+    law: Any
+    law_params: Any
+    config: Any
+    autopilot: Any
+    switching: Any
+    current: Any
+    vehicle: Any
+    overrides: Mapping[str, Any]
+
+
+def scenario_to_doc(scenario: Scenario) -> dict:
+    """The scenario as a plain TOML-shaped dict (round-trips through :func:`parse_scenario`)."""
+
+    def plain(v):
+        if isinstance(v, (MappingProxyType, dict)):
+            return {k: plain(x) for k, x in v.items()}
+        if isinstance(v, (tuple, list)):
+            return [plain(x) for x in v]
+        return v
+
+    doc = asdict(scenario)
+    doc["guidance"] = {k: dict(v) for k, v in scenario.guidance.items()}
+    return plain(doc)
+
+
+def apply_overrides(doc: dict, law: str, overrides: Mapping[str, Any]) -> dict:
+    """A copy of ``doc`` with dotted-key ``overrides`` applied (``guidance.<p>`` = the run's law)."""
+    out = copy.deepcopy(doc)
+    for key, value in overrides.items():
+        parts = str(key).split(".")
+        if not all(parts):
+            raise ConfigError(str(key), "is not a dotted scenario key")
+        if parts[0] == "guidance":
+            if len(parts) == 2:
+                parts = ["guidance", law, parts[1]]
+            elif len(parts) != 3:
+                raise ConfigError(str(key), "use guidance.<param> or guidance.<law>.<param>")
+        node = out
+        for p in parts[:-1]:
+            nxt = node.get(p)
+            if nxt is None:
+                nxt = node[p] = {}
+            if not isinstance(nxt, dict):
+                raise ConfigError(str(key), f"{p!r} is not a table")
+            node = nxt
+        if isinstance(value, (np.floating, np.integer)):
+            value = value.item()
+        if isinstance(value, float) and value.is_integer() and parts[-1] in ("record_every",):
+            value = int(value)
+        node[parts[-1]] = value
+    return out
+
+
+def _waypoints(s: Scenario) -> np.ndarray:
+    p = s.path
+    if p.kind == "waypoints":
+        return np.asarray(p.waypoints_ned_m, dtype=float)
+    from auvguide.paths.dubins import dubins_waypoints
+
+    return dubins_waypoints(
+        (*p.start_ned_m, p.start_heading_deg * _DEG),
+        (*p.goal_ned_m, p.goal_heading_deg * _DEG),
+        p.turn_radius_m,
+        spacing=p.spacing_m,
+        acceptance_radius=s.switching.radius_m,
+        gamma_max=p.max_flight_path_angle_deg * _DEG,
+        word=None if p.word == "shortest" else p.word,
+        helix_on=p.helix,
+    )
+
+
+def _switching(s: Scenario):
+    from auvguide.paths.switching import make_policy
+
+    return make_policy(s.switching.policy, R=s.switching.radius_m)
+
+
+def _autopilot(s: Scenario):
+    from auvguide.control.autopilot import AutopilotConfig
+    from auvguide.control.heading import HeadingPIDParams, IntegralSMCParams
+    from auvguide.control.observer import LOSObserverParams
+    from auvguide.control.pitch import PitchPIDParams
+    from auvguide.control.propeller import RpmRampParams, SpeedPIParams
+
+    a = s.autopilot
+    dmax = a.fin_limit_deg * _DEG
+    if a.heading.kind == "smc":
+        heading = IntegralSMCParams.mss_method4(delta_max=dmax)
+    else:
+        heading = HeadingPIDParams(Kp=a.heading.kp, Kd=a.heading.kd, Ki=a.heading.ki, delta_max=dmax, derivative="paper")
+    pitch = PitchPIDParams(Kp=a.pitch.kp, Kd=a.pitch.kd, Ki=a.pitch.ki, delta_max=dmax, derivative="paper")
+    if a.speed.kind == "speed-pi":
+        prop = SpeedPIParams(U_d=a.speed.u_d_m_s)
+    else:
+        prop = RpmRampParams(n0_rpm=min(1000.0, a.speed.n_rpm), n_d_rpm=a.speed.n_rpm)
+    obs = {}
+    if a.los_observer:
+        obs = dict(
+            psi_observer=LOSObserverParams(K_f=a.los_observer_K_f, rate_max=math.radians(5.0)),
+            theta_observer=LOSObserverParams(K_f=a.los_observer_K_f),
+            desired_rate="observer",
+        )
+    return AutopilotConfig(heading=heading, pitch=pitch, propeller=prop, **obs)
+
+
+def _current(s: Scenario, guidance_period: float):
+    from auvguide.environment import currents as C
+
+    c = s.current
+    if c.kind == "none":
+        return C.NoCurrent()
+    if c.kind == "constant":
+        return C.ConstantCurrent(Vc=c.speed_m_s, betaVc=c.direction_deg * _DEG, w_c=c.vertical_m_s, convention=c.direction_convention)
+    if c.kind == "gauss-markov":
+        return C.GaussMarkovCurrent(
+            Vc_mean=c.speed_m_s, Vc_sigma=c.sigma_m_s, T_Vc=c.time_constant_s,
+            betaVc_mean=c.direction_deg * _DEG, betaVc_sigma=c.sigma_direction_deg * _DEG, T_beta=c.time_constant_s,
+            w_c=c.vertical_m_s, convention=c.direction_convention,
+        )
+    if c.kind == "mss-demo":
+        return C.MSSDemoCurrent(variant=c.mss_variant)
+    return C.PaperCurrent(
+        Vc0=c.speed_m_s,
+        betaVc0=c.direction_deg * _DEG,
+        t_change=c.change_at_s,
+        speed_reading=c.speed_reading,
+        speed_offset=c.speed_change_m_s,
+        speed_std=c.speed_std_m_s,
+        betaVc_after=c.direction_after_deg * _DEG,
+        direction_std=c.direction_std,
+        direction_std_unit=c.direction_std_unit,
+        noise=c.noise,
+        sample_period=guidance_period,
+        vertical=c.vertical,
+        vertical_low=c.vertical_low_m_s,
+        vertical_high=c.vertical_high_m_s,
+        convention=c.direction_convention,
+    )
+
+
+def _vehicle(s: Scenario):
+    from auvguide.vehicles.remus100 import Remus100Params
+
+    if s.vehicle.mss_quirks:
+        return Remus100Params()
+    return Remus100Params(fix_surge_damping_speed=True, uniform_density=True, propeller_relative_speed=True)
+
+
+def _sim_config(s: Scenario):
+    from auvguide.sim.loop import SimConfig
+
+    m = s.sim
+    ih = "path" if s.vehicle.initial_heading == "first-segment" else s.vehicle.initial_heading_deg * _DEG
+    return SimConfig(
+        h=m.h_s,
+        t_max=m.t_max_s,
+        integrator=m.integrator,
+        guidance_period=1.0 / m.guidance_rate_hz,
+        autopilot_period=1.0 / s.autopilot.rate_hz,
+        record_every=m.record_every,
+        run_on=m.run_on_s,
+        initial_heading=ih,
+        initial_speed=s.vehicle.initial_speed_m_s,
+    )
+
+
+def _as_scenario(scenario) -> Scenario:
+    if isinstance(scenario, Scenario):
+        return scenario
+    if isinstance(scenario, Mapping):
+        return parse_scenario(scenario)
+    from auvguide.scenarios.catalogue import load_scenario
+
+    return load_scenario(scenario)
+
+
+def prepare_case(scenario, law: str | None = None, overrides: Mapping[str, Any] | None = None) -> PreparedCase:
+    """Validate ``scenario`` (Scenario, TOML dict, catalogue id or file) for ``law`` with ``overrides``."""
+    from auvguide.guidance import get_law
+
+    s = _as_scenario(scenario)
+    law_name = law or (s.laws[0] if s.laws else None)
+    if not law_name:
+        raise ConfigError("guidance", "no law given and the scenario lists none")
+    gl = get_law(law_name)
+    overrides = dict(overrides or {})
+    if overrides:
+        s = parse_scenario(apply_overrides(scenario_to_doc(s), law_name, overrides))
+    params = law_params_from_table(gl, s.guidance.get(law_name, {}), f"guidance.{law_name}")
+    config = _sim_config(s)
+    return PreparedCase(
+        scenario_id=s.id,
+        law_name=law_name,
+        waypoints=_waypoints(s),
+        law=gl,
+        law_params=params,
+        config=config,
+        autopilot=_autopilot(s),
+        switching=_switching(s),
+        current=_current(s, 1.0 / s.sim.guidance_rate_hz),
+        vehicle=_vehicle(s),
+        overrides=MappingProxyType(overrides),
+    )
+
+
+def simulate_prepared(case: PreparedCase, seed: int):
+    """Run ``case`` with disturbance seed ``seed``; a :class:`~auvguide.sim.result.SimulationResult`."""
+    from auvguide.sim.loop import simulate
+
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ConfigError("seed", f"must be an integer >= 0, got {seed!r}")
+    return simulate(
+        case.waypoints,
+        case.law,
+        case.law_params,
+        config=case.config,
+        autopilot=case.autopilot,
+        switching=case.switching,
+        current=case.current,
+        rng=np.random.default_rng(int(seed)),
+        vehicle=case.vehicle,
+        meta={"scenario": case.scenario_id, "seed": int(seed), "overrides": dict(case.overrides)},
+    )
+
+
+def case_metrics(case: PreparedCase, result) -> dict[str, float]:
+    """The metrics of one run of ``case`` (docs/metrics.md)."""
+    from auvguide.metrics import compute_metrics
+
+    return compute_metrics(result, n_waypoints=len(case.waypoints))
+
+
+def run_case(scenario, law: str, overrides: Mapping[str, Any], seed: int) -> dict[str, float]:
+    """Sweep task: one run's metrics. Raises on invalid input; a diverged run returns its metrics
+    with ``completed = 0`` (the sweep records it)."""
+    case = prepare_case(scenario, law, overrides)
+    result = simulate_prepared(case, seed)
+    m = case_metrics(case, result)
+    m["diverged"] = 1.0 if result.status == "diverged" else 0.0
+    return m
+
+
+def run_to_directory(scenario, out_dir, *, law: str | None = None, seed: int = 0, overrides=None) -> dict:
+    """``auvguide run``: trace (Parquet), metrics.json, waypoints.csv and the six figure panels."""
+    from auvguide.plotting.figures import paper_figures, save_figures
+
+    case = prepare_case(scenario, law, overrides)
+    out = Path(out_dir)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
+    try:
+        result = simulate_prepared(case, seed)
+        metrics = case_metrics(case, result)
+        (tmp / "traces").mkdir()
+        result.save(tmp / "traces" / f"{case.law_name}_seed{seed}.parquet")
+        np.savetxt(tmp / "waypoints.csv", case.waypoints, delimiter=",", header="x_m,y_m,z_m", comments="")
+        summary = {
+            "scenario": case.scenario_id,
+            "law": case.law_name,
+            "seed": seed,
+            "status": result.status,
+            "t_complete_s": result.t_complete,
+            "overrides": dict(case.overrides),
+            "metrics": metrics,
+        }
+        (tmp / "metrics.json").write_text(json.dumps(summary, indent=2, allow_nan=True) + "\n")
+        save_figures(paper_figures({case.law_name: result}, case.waypoints, title=f"{case.scenario_id} {case.law_name}"), tmp, "run")
+        out.mkdir(parents=True, exist_ok=True)
+        for item in tmp.iterdir():
+            dest = out / item.name
+            if dest.is_dir():
+                shutil.rmtree(dest)
+            elif dest.exists():
+                dest.unlink()
+            shutil.move(str(item), str(dest))
+        return summary
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
