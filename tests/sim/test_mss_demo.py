@@ -128,3 +128,20 @@ def test_tolerances_reject_other_readings(ref, case):
         r = run(ref, integrator="euler")
     d = deviations(r, ref)
     assert exceeds(d), d
+
+
+def test_mss_demo_quaternion_run():
+    # simremus100_trajectory_quat_1400s_5s.csv: the same demo with MSS's quaternion step, logged every
+    # 100th step, so 99 of 100 noise values are unknown. Measured max deviations (linear / hold replay):
+    # x 0.088 / 0.113 m, y 0.092 / 0.165 m, z 0.010 / 0.016 m, psi 0.0038 / 0.0076 rad.
+    # Tolerance as above: twice the hold deviation.
+    ref = mss_csv("simremus100_trajectory_quat_1400s_5s.csv")
+    cur = ReplayCurrent(t=ref.t.to_numpy(), Vc=ref.Vc.to_numpy(), betaVc=ref.betaVc.to_numpy(), w_c=0.1, method="linear")
+    r = simulate(WPTS, "alos", ALOS_MSS, config=SimConfig.mss_demo(integrator="quat", record_every=100),
+                 autopilot=AutopilotConfig.mss_method4(), current=cur)
+    assert len(r) == len(ref) == 281
+    assert np.max(np.abs(r["x"] - ref.x_n.to_numpy())) < 0.23
+    assert np.max(np.abs(r["y"] - ref.y_n.to_numpy())) < 0.33
+    assert np.max(np.abs(r["z"] - ref.z_n.to_numpy())) < 0.032
+    psi_ref = np.arctan2(2 * (ref.eta * ref.eps3 + ref.eps1 * ref.eps2), 1 - 2 * (ref.eps2**2 + ref.eps3**2)).to_numpy()
+    assert np.max(np.abs(np.mod(r["psi"] - psi_ref + np.pi, 2 * np.pi) - np.pi)) < 0.015
