@@ -120,7 +120,7 @@ def run(args) -> int:
 
     previous = signal.signal(signal.SIGTERM, _raise_interrupt)
     try:
-        with make_executor(args.scheduler, args.workers) as executor:
+        with make_executor(args.scheduler, args.workers, spec.task) as executor:
             summary = run_sweep(spec, args.out, executor=executor, resume=args.resume, chunksize=args.chunksize,
                                 flush_interval_s=args.flush_interval,
                                 progress=_TqdmProgress(enabled=not args.no_progress))

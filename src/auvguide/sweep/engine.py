@@ -10,7 +10,9 @@ Guarantees:
    at most the runs finished since the last flush and those in flight.
 3. Runs are grouped into chunks (consecutive runs) to amortise the per-call cost of the executor.
    A chunk whose call fails as a whole (its worker process died) is re-run one run at a time, in
-   isolation, so the run that kills its worker is recorded as failed and the others complete.
+   isolation, so the run that kills its worker is recorded as failed and the others complete. If no
+   call has succeeded yet and three runs in a row lost their worker alone, the executor itself is
+   broken (the workers cannot import the task, ...) and the engine raises ``AuvguideError``.
 4. The metrics depend only on (scenario, law, parameters, seed): the executor, the chunking and the
    order of completion change nothing but ``wall_time_s`` and ``worker``.
 """
@@ -24,7 +26,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Protocol
 
-from auvguide.core.errors import ConfigError
+from auvguide.core.errors import AuvguideError, ConfigError
 from auvguide.sweep.executors import Executor, LocalExecutor
 from auvguide.sweep.spec import SweepSpec
 from auvguide.sweep.store import ResultStore, manifest_for
@@ -158,6 +160,7 @@ def _drive(spec, executor, store, todo, size, flush_interval_s, flush_rows, prog
     last_flush = time.monotonic()
     args = (spec.task, spec.scenario)
     nan_ok = tuple(spec.nan_ok)
+    calls_ok = lost_alone = 0  # to tell a broken executor (nothing ever works) from crashing runs
 
     def flush() -> None:
         nonlocal last_flush
@@ -186,8 +189,15 @@ def _drive(spec, executor, store, todo, size, flush_interval_s, flush_rows, prog
                     if not isolated:
                         suspects.extend([item] for item in chunk)
                         continue
+                    lost_alone += 1
+                    if calls_ok == 0 and lost_alone >= 3:
+                        raise AuvguideError(f"no call on {executor.description} has succeeded and {lost_alone} "
+                                            f"runs lost their worker ({type(exc).__name__}: {exc}); the workers "
+                                            "cannot run the task") from exc
                     records = [make_record(chunk[0], {}, f"worker lost while running this run: "
                                                          f"{type(exc).__name__}: {exc}", math.nan, worker="")]
+                else:
+                    calls_ok += 1
                 n_failed = sum(r["status"] == "failed" for r in records)
                 counts["ok"] += len(records) - n_failed
                 counts["failed"] += n_failed

@@ -33,12 +33,12 @@ def available_cores() -> int:
         return os.cpu_count() or 1
 
 
-def _pool_initializer() -> None:
+def _pool_initializer(sweep_pid: int) -> None:
     # Ctrl-C reaches the whole process group: let only the sweep process handle it.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     from auvguide.sweep.worker import watch_parent
 
-    watch_parent()
+    watch_parent(sweep_pid)
 
 
 class Executor:
@@ -71,11 +71,12 @@ class LocalExecutor(Executor):
 
     Children start with the ``forkserver`` method where available (``spawn`` elsewhere), so they
     inherit no threads or locks of the sweep process; they ignore SIGINT and exit when the sweep
-    process dies. A child that dies (segfault, ``os._exit``) breaks the pool: every call in flight
+    process dies. ``preload`` names modules (the task's) to import once in the fork server instead of
+    in every worker. A child that dies (segfault, ``os._exit``) breaks the pool: every call in flight
     then raises ``BrokenProcessPool`` and the next ``submit`` starts a fresh pool.
     """
 
-    def __init__(self, workers: int | None = None, start_method: str | None = None):
+    def __init__(self, workers: int | None = None, start_method: str | None = None, preload: Iterable[str] = ()):
         n = available_cores() if workers is None else workers
         if isinstance(n, bool) or not isinstance(n, int) or n < 1:
             raise ConfigError("workers", f"must be an integer >= 1, got {workers!r}")
@@ -83,11 +84,15 @@ class LocalExecutor(Executor):
         if start_method is None:
             start_method = "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
         self._ctx = mp.get_context(start_method)
+        if start_method == "forkserver":
+            # Imported once in the fork server, inherited by every worker it forks.
+            self._ctx.set_forkserver_preload(["auvguide.sweep.worker", *preload])
         self._pool: cf.ProcessPoolExecutor | None = None
         self.description = f"local process pool ({n} workers, {start_method})"
 
     def _new_pool(self) -> cf.ProcessPoolExecutor:
-        return cf.ProcessPoolExecutor(max_workers=self.workers, mp_context=self._ctx, initializer=_pool_initializer)
+        return cf.ProcessPoolExecutor(max_workers=self.workers, mp_context=self._ctx,
+                                      initializer=_pool_initializer, initargs=(os.getpid(),))
 
     def submit(self, fn, *args):
         if self._pool is None:
@@ -159,16 +164,22 @@ class DaskExecutor(Executor):
         self.description = f"dask cluster {address} ({self.workers} worker threads)"
 
     def submit(self, fn, *args):
-        return self.client.submit(fn, *args, pure=False)
+        # Bridge to a concurrent.futures.Future, so waiting needs no default Dask client.
+        dask_future = self.client.submit(fn, *args, pure=False)
+        bridge: cf.Future = cf.Future()
+        bridge.dask_future = dask_future  # keeps the task alive on the cluster
+
+        def done(f) -> None:
+            try:
+                bridge.set_result(f.result())
+            except BaseException as exc:  # noqa: BLE001 - handed back through result()
+                bridge.set_exception(exc)
+
+        dask_future.add_done_callback(done)
+        return bridge
 
     def wait(self, handles, timeout):
-        from distributed import wait as dwait
-
-        handles = list(handles)
-        try:
-            done, not_done = dwait(handles, timeout=timeout, return_when="FIRST_COMPLETED")
-        except TimeoutError:
-            return set(), set(handles)
+        done, not_done = cf.wait(list(handles), timeout=timeout, return_when=cf.FIRST_COMPLETED)
         return set(done), set(not_done)
 
     def result(self, handle):
@@ -184,10 +195,13 @@ class DaskExecutor(Executor):
         self.client.close()
 
 
-def make_executor(scheduler: str | None = None, workers: int | None = None) -> Executor:
-    """The CLI's choice: Dask if ``scheduler`` is given, else ``workers`` local processes (0 = inline)."""
+def make_executor(scheduler: str | None = None, workers: int | None = None, task: str | None = None) -> Executor:
+    """The CLI's choice: Dask if ``scheduler`` is given, else ``workers`` local processes (0 = inline).
+
+    ``task`` (``"module:function"``) lets the local pool preload the task's module.
+    """
     if scheduler:
         return DaskExecutor(scheduler)
     if workers == 0:
         return InlineExecutor()
-    return LocalExecutor(workers)
+    return LocalExecutor(workers, preload=[task.split(":")[0]] if task else ())

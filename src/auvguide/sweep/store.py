@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import json
 import os
+import uuid
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any, Iterable, Mapping
@@ -78,7 +79,8 @@ class ResultStore:
         self.runs_dir = self.root / "runs"
         self._seq = 0
         self._lock_fh = None
-        self._stamp = f"{datetime.now(timezone.utc):%Y%m%dT%H%M%S}-{os.getpid()}"
+        # Unique per store object (time, pid, random tag), so a later session never overwrites a part.
+        self._stamp = f"{datetime.now(timezone.utc):%Y%m%dT%H%M%S%f}-{os.getpid()}-{uuid.uuid4().hex[:8]}"
 
     # -- parts ---------------------------------------------------------------------------------
     def parts(self) -> list[Path]:

@@ -92,18 +92,32 @@ def run_chunk(task_path: str, scenario: Any, items: list[Item], nan_ok: tuple[st
     return [run_one(task_path, scenario, item, nan_ok) for item in items]
 
 
-def watch_parent(poll_s: float = 0.5) -> None:
-    """Pool initializer: exit this process when its parent goes away.
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # pragma: no cover - exists, owned by someone else
+        return True
+    try:  # a killed process stays a zombie until reaped: that is dead too
+        with open(f"/proc/{pid}/stat", "rb") as fh:
+            return fh.read().rsplit(b")", 1)[1].split()[0] != b"Z"
+    except OSError:
+        return True
+
+
+def watch_parent(sweep_pid: int, poll_s: float = 0.5) -> None:
+    """Pool initializer: exit this process when the sweep process ``sweep_pid`` is gone.
 
     A ``ProcessPoolExecutor`` child blocks on its call queue forever if the sweep process is killed
-    (``SIGKILL`` runs no clean-up); this daemon thread notices the re-parenting and exits.
+    (``SIGKILL`` runs no clean-up). With the forkserver start method the child's parent is the fork
+    server, which itself waits for its children, so the watch is on the sweep process's pid.
     """
-    ppid = os.getppid()
 
     def loop() -> None:
         while True:
             time.sleep(poll_s)
-            if os.getppid() != ppid:
+            if not _alive(sweep_pid):
                 os._exit(0)
 
     threading.Thread(target=loop, name="auvguide-sweep-parent-watch", daemon=True).start()

@@ -1,0 +1,113 @@
+"""sweep-report: the tables hold the right numbers, the figures exist and are real PNGs."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from auvguide.cli.main import main
+from auvguide.core.errors import ConfigError
+from auvguide.sweep import InlineExecutor, load_results, load_spec, run_sweep, sweep_report
+from auvguide.sweep.report import higher_is_better, markdown_table
+from tests.sweep.conftest import write_scenario, write_spec
+
+PNG = b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.fixture
+def grid_sweep(tmp_path):
+    write_scenario(tmp_path / "scenario.toml", synthetic='fail_above = { "guidance.k1" = 3 }\n')
+    spec = load_spec(write_spec(tmp_path / "spec.toml", """
+        laws = ["alos", "afxtlos"]
+        seeds = 4
+        [sweep.grid]
+        "guidance.k1" = [0.5, 1, 2, 4]
+        "guidance.Delta_h" = [10, 20, 40]
+        """))
+    run_sweep(spec, tmp_path / "out", executor=InlineExecutor())
+    return tmp_path / "out"
+
+
+def test_report_tables_and_figures(grid_sweep):
+    rep = sweep_report(grid_sweep)
+    assert rep.out_dir == grid_sweep / "report"
+    assert rep.n_runs == 2 * 4 * 3 * 4 and rep.n_failed == 2 * 3 * 4  # k1 = 4 raises
+    for path in rep.files:
+        assert path.exists() and path.stat().st_size > 0, path
+    names = {p.name for p in rep.files}
+    for table in ("summary_by_law", "summary_by_param", "best"):
+        assert {f"{table}.csv", f"{table}.md"} <= names
+    assert {"failures.csv", "report.md", "runs_by_law.csv", "box_rmse_cross_track_m.png",
+            "heatmap_rmse_cross_track_m.png"} <= names
+    assert rep.heatmap_params == ("param.guidance.Delta_h", "param.guidance.k1")
+    for png in (p for p in rep.files if p.suffix == ".png"):
+        assert png.read_bytes()[:8] == PNG
+
+    df = load_results(grid_sweep)
+    ok = df[df["status"] == "ok"]
+    # summary_by_law = pandas statistics of the ok runs
+    row = rep.summary_by_law.set_index(["law", "metric"]).loc[("afxtlos", "rmse_cross_track_m")]
+    v = ok.loc[ok["law"] == "afxtlos", "metric.rmse_cross_track_m"]
+    assert row["n"] == len(v) == 3 * 3 * 4
+    assert row["mean"] == pytest.approx(v.mean(), rel=1e-12)
+    assert row["std"] == pytest.approx(v.std(ddof=1), rel=1e-12)
+    assert row["p95"] == pytest.approx(np.percentile(v, 95), rel=1e-12)
+    # best = argmin of the per-set mean over seeds
+    means = ok[ok["law"] == "alos"].groupby(["param.guidance.k1", "param.guidance.Delta_h"])[
+        "metric.rmse_vertical_track_m"].mean()
+    k1, dh = means.idxmin()
+    best = rep.best.set_index(["law", "metric"]).loc[("alos", "rmse_vertical_track_m")]
+    assert (best["guidance.k1"], best["guidance.Delta_h"]) == (k1, dh)
+    assert best["mean"] == pytest.approx(means.min(), rel=1e-12) and best["goal"] == "min"
+    assert best["n_ok"] == 4 and best["n_failed"] == 0
+    # per parameter value
+    by_param = rep.summary_by_param
+    sel = by_param[(by_param["law"] == "alos") & (by_param["param"] == "guidance.k1")
+                   & (by_param["metric"] == "rmse_cross_track_m")]
+    assert sorted(sel["value"]) == [0.5, 1.0, 2.0]  # k1 = 4: no ok run
+    m = ok[(ok["law"] == "alos") & (ok["param.guidance.k1"] == 1.0)]["metric.rmse_cross_track_m"].mean()
+    assert sel.set_index("value").loc[1.0, "mean"] == pytest.approx(m, rel=1e-12)
+    # CSV and Markdown hold the same table
+    csv = pd.read_csv(rep.out_dir / "best.csv")
+    assert len(csv) == len(rep.best) == 2 * 6
+    md = (rep.out_dir / "best.md").read_text().splitlines()
+    assert md[0].startswith("| law | metric | goal | mean |") and len(md) == 2 + len(csv)
+    failures = pd.read_csv(rep.out_dir / "failures.csv")
+    assert len(failures) == rep.n_failed and failures["error"].str.contains("synthetic failure").all()
+    report_md = (rep.out_dir / "report.md").read_text()
+    assert "![heatmap_rmse_cross_track_m](heatmap_rmse_cross_track_m.png)" in report_md
+
+
+def test_random_parameters_are_binned_and_get_no_heatmap(tmp_path):
+    write_scenario(tmp_path / "scenario.toml")
+    spec = load_spec(write_spec(tmp_path / "spec.toml", """
+        laws = ["afxtlos"]
+        seeds = 2
+        [sweep.random]
+        "guidance.mu" = {low = 1.5, high = 3, n = 30}
+        "guidance.k1" = {low = 0.5, high = 2, n = 30}
+        """))
+    run_sweep(spec, tmp_path / "out", executor=InlineExecutor())
+    rep = sweep_report(tmp_path / "out", tmp_path / "elsewhere")
+    assert rep.out_dir == tmp_path / "elsewhere" and rep.heatmap_params == ()
+    assert not any(p.name.startswith("heatmap_") for p in rep.files)
+    sel = rep.summary_by_param[(rep.summary_by_param["param"] == "guidance.mu")
+                               & (rep.summary_by_param["metric"] == "rmse_cross_track_m")]
+    assert len(sel) == 5 and sel["n"].sum() == 60  # five quantile bins hold every run
+    assert "failures.csv" not in {p.name for p in rep.files}
+
+
+def test_metric_direction_and_markdown():
+    assert higher_is_better("completed") and not higher_is_better("rmse_cross_track_m")
+    md = markdown_table(pd.DataFrame({"a": [1.23456789, float("nan")], "b": ["x|y", "z"]}))
+    assert md.splitlines() == ["| a | b |", "|---|---|", "| 1.235 | x\\|y |", "|  | z |"]
+
+
+def test_cli_report(grid_sweep, capsys):
+    assert main(["sweep-report", str(grid_sweep)]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("report of 96 runs (24 failed) in ")
+    assert main(["sweep-report", str(grid_sweep / "nope")]) == 2
+    with pytest.raises(ConfigError):
+        sweep_report(grid_sweep / "nope")
