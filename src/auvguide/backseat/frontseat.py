@@ -18,7 +18,8 @@ simulator's choice, ``shared/docs/iver-remote-helm.md`` 1.4):
 * ``$OSD`` answers nothing by itself (sentences are emitted at their own rates); in **lockstep**
   mode each ``$OSD`` advances the simulation by one backseat period and is answered by
   ``$ACK,8,0,0`` after the data of that period (the clock handshake; faults never touch it).
-  Without an ``$OSD`` for ``lockstep_idle_s`` (wall) the simulator free-runs at ``time_scale``.
+  Simulated time starts with the first ``$OSD``; without an ``$OSD`` for ``lockstep_idle_s`` (wall)
+  the simulator free-runs at ``time_scale``.
 * Emitted at integer-step rates: ``$OSI``, ``$C``, ``$DVL`` (5 Hz), ``$GPRMC`` (1 Hz; status ``A`` at
   the surface, ``V`` below), ``$OPI`` (0.2 Hz).
 
@@ -425,11 +426,12 @@ class FrontseatSim:
         if f.drop > 0 and self.rng.random() < f.drop:
             self.counts["dropped"] += 1
             return
+        bad = False
         if f.corrupt > 0 and self.rng.random() < f.corrupt:
             data = self.corrupt(data)
-            self.counts["corrupted"] += 1
+            bad = True
         release = self.step_n + int(round(f.latency / self.cfg.h))
-        self.queue.append((release, data, False))
+        self.queue.append((release, data, bad))
 
     def log_row(self) -> None:
         if self._csv and self.step_n % self.cfg.log_every == 0:
@@ -518,7 +520,11 @@ class FrontseatSim:
                         else:
                             self.handle(msg)
                 lock_active = c.lockstep and client is not None and (now - last_osd_wall) < c.lockstep_idle_s * 1e9
-                if lock_active:
+                if c.lockstep and last_osd_wall < 0:
+                    # lockstep: simulated time starts with the backseat's first $OSD
+                    anchor_wall, anchor_n = now, self.step_n
+                    target = self.step_n
+                elif lock_active:
                     target = n_target
                     anchor_wall, anchor_n = now, self.step_n
                 else:
@@ -530,15 +536,18 @@ class FrontseatSim:
                         self.emit(msg)
                     self.log_row()
                 # release due lines, then the lockstep acknowledgement
-                due = [d for (rel, d, _) in self.queue if rel <= self.step_n]
-                self.queue = [(rel, d, a) for (rel, d, a) in self.queue if rel > self.step_n]
+                due = [(d, bad) for (rel, d, bad) in self.queue if rel <= self.step_n]
+                self.queue = [(rel, d, bad) for (rel, d, bad) in self.queue if rel > self.step_n]
                 if lock_active and pending_ack and self.step_n >= target:
-                    due.append(format_message(ACK(msg_type=8, status=0, error=0)))
+                    due.append((format_message(ACK(msg_type=8, status=0, error=0)), False))
                     pending_ack = False
-                if due and client is not None:
+                if client is None:
+                    self.counts["unsent"] = self.counts.get("unsent", 0) + len(due)
+                elif due:
                     try:
-                        client.sendall(b"".join(due))
+                        client.sendall(b"".join(d for d, _ in due))
                         self.counts["lines_out"] += len(due)
+                        self.counts["corrupted"] += sum(bad for _, bad in due)
                     except OSError as exc:
                         self.event("client_lost", detail=str(exc))
                         client.close()

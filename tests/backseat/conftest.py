@@ -1,0 +1,91 @@
+"""Two real processes over a real socket: ``auvguide frontseat-sim`` and ``auvguide backseat``."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+import tomllib
+from pathlib import Path
+
+import pytest
+
+from auvguide.backseat.mission import example_config
+
+PY = [sys.executable, "-m", "auvguide"]
+
+
+def write_mission(path: Path, *, law: str = "afxtlos", mode: str = "oms", fsync: bool = False, **driver_or_wd) -> Path:
+    text = example_config(law, mode)
+    if not fsync:
+        text = text.replace("fsync = true", "fsync = false")
+    for key, value in driver_or_wd.items():
+        # simple line replacement of "key = ..." in the example file (keys are unique there)
+        lines = text.splitlines()
+        for i, line in enumerate(lines):
+            if line.split("=")[0].strip() == key:
+                lines[i] = f"{key} = {value}"
+                break
+        else:
+            raise KeyError(key)
+        text = "\n".join(lines) + "\n"
+    tomllib.loads(text)
+    path.write_text(text)
+    return path
+
+
+class Frontseat:
+    def __init__(self, tmp: Path, *extra: str):
+        self.dir = tmp
+        self.port_file = tmp / "port"
+        self.log = tmp / "fs"
+        self.out = open(tmp / "fs.out", "w")
+        self.proc = subprocess.Popen(
+            PY + ["frontseat-sim", "--listen", "127.0.0.1:0", "--port-file", str(self.port_file), "--log",
+                  str(self.log), *extra],
+            stdout=self.out, stderr=subprocess.STDOUT,
+        )
+        for _ in range(600):  # up to 60 s for the interpreter and numba cache to load
+            if self.port_file.exists():
+                break
+            if self.proc.poll() is not None:
+                raise RuntimeError((tmp / "fs.out").read_text())
+            time.sleep(0.1)
+        self.port = int(self.port_file.read_text())
+
+    @property
+    def url(self) -> str:
+        return f"socket://127.0.0.1:{self.port}"
+
+    def stop(self) -> str:
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGTERM)
+            try:
+                self.proc.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        self.out.close()
+        return (self.dir / "fs.out").read_text()
+
+
+@pytest.fixture
+def frontseat(tmp_path):
+    started = []
+
+    def start(*extra):
+        fs = Frontseat(tmp_path, *extra)
+        started.append(fs)
+        return fs
+
+    yield start
+    for fs in started:
+        fs.stop()
+
+
+def run_backseat(url: str, mission: Path, log: Path, *extra: str, timeout: float = 300) -> subprocess.CompletedProcess:
+    env = dict(os.environ)
+    return subprocess.run(PY + ["backseat", "--port", url, "--mission", str(mission), "--log", str(log), *extra],
+                          capture_output=True, text=True, timeout=timeout, env=env)
