@@ -89,8 +89,8 @@ def ceil_kernel(z, mu):
     if z == 0.0:
         return 0.0
     a = abs(z)
-    inv = 1.0 / mu
-    return math.copysign(a ** (1.0 + inv) + a + a ** (1.0 - inv), z)
+    r = a ** (1.0 / mu)  # one pow: |z|^(1 +- 1/mu) = |z| r^(+-1)
+    return math.copysign(a * r + a + a / r, z)
 
 
 def ceil_mu(z, mu: float):
