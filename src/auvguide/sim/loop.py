@@ -45,7 +45,7 @@ Config vector (``cfg``, layout ``CFG_*``), status codes ``STATUS_*`` and channel
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -58,7 +58,7 @@ from auvguide.control.propeller import propeller_kernel
 from auvguide.core.angles import wrap_scalar
 from auvguide.core.errors import ConfigError
 from auvguide.core.jit import HAVE_NUMBA, njit
-from auvguide.guidance.base import DIAG_N, STATE_N, GuidanceLaw, get_law
+from auvguide.guidance.base import DIAG_N, GuidanceLaw, get_law
 from auvguide.paths.segment import SEG_N
 from auvguide.paths.switching import MssAcceptanceSphere, SwitchingPolicy, switch_kernel
 from auvguide.paths.waypoints import Waypoints, segment_kernel
@@ -106,6 +106,26 @@ INFO_K = 4  # final active segment
 INFO_N_REC = 5  # rows recorded
 INFO_DIVERGE_REASON = 6  # 0 none, 1 non-finite, 2 speed, 3 pitch, 4 track error
 INFO_N = 7
+
+# record columns (``sim.result.CHANNELS`` order; consecutive groups checked below)
+R_T = CH["t"]
+R_U = CH["u"]
+R_X = CH["x"]
+R_PHI = CH["phi"]
+R_SPEED = CH["U"]
+R_DR = CH["delta_r"]
+R_PSI_D = CH["psi_d"]
+R_PSI_REF = CH["psi_ref"]
+R_DIAG = CH["x_e"]
+R_K = CH["k_active"]
+R_ALPHA = CH["alpha"]
+R_VC = CH["Vc"]
+for _first, _group in (("u", "u v w p q r"), ("x", "x y z"), ("phi", "phi theta psi"), ("delta_r", "delta_r delta_s n_rpm"),
+                       ("psi_d", "psi_d theta_d"), ("psi_ref", "psi_ref theta_ref"),
+                       ("x_e", "x_e y_e z_e alpha_hat beta_hat Delta_h Delta_v aux"), ("alpha", "alpha beta"),
+                       ("Vc", "Vc betaVc w_c")):
+    if tuple(CHANNELS[CH[_first]:CH[_first] + len(_group.split())]) != tuple(_group.split()):  # pragma: no cover
+        raise ImportError(f"sim.result.CHANNELS changed: the loop expects {_group!r} from {_first!r}")
 
 DIVERGE_REASONS = {0: "", 1: "non-finite state", 2: "speed limit", 3: "pitch limit", 4: "track-error limit"}
 
@@ -266,7 +286,7 @@ def closed_loop_kernel(law, lp, s0, wpts, swp, P, cfg, hp, pp, prp, op_psi, op_t
         if a_tick:
             # observers (or pass-through) -> references, desired rates
             if obs_psi:
-                psi_o, r_obs = los_observer_kernel(op_psi, psi_ref if obs_psi else psi_d, r_obs, psi_d, dt_a)
+                psi_o, r_obs = los_observer_kernel(op_psi, psi_ref, r_obs, psi_d, dt_a)
                 psi_new = psi_o
             else:
                 psi_new = psi_d
@@ -313,31 +333,31 @@ def closed_loop_kernel(law, lp, s0, wpts, swp, P, cfg, hp, pp, prp, op_psi, op_t
         # record
         if i % r_every == 0 and n_rec < rec.shape[0]:
             row = rec[n_rec]
-            row[0] = t
+            row[R_T] = t
             for j in range(6):
-                row[1 + j] = x[j]
-            row[7] = x[6]
-            row[8] = x[7]
-            row[9] = x[8]
-            row[10] = phi
-            row[11] = theta
-            row[12] = psi
-            row[13] = U
-            row[14] = delta_r
-            row[15] = delta_s
-            row[16] = n_rpm
-            row[17] = psi_d
-            row[18] = theta_d
-            row[19] = psi_used
-            row[20] = theta_used
+                row[R_U + j] = x[j]
+            row[R_X] = x[6]
+            row[R_X + 1] = x[7]
+            row[R_X + 2] = x[8]
+            row[R_PHI] = phi
+            row[R_PHI + 1] = theta
+            row[R_PHI + 2] = psi
+            row[R_SPEED] = U
+            row[R_DR] = delta_r
+            row[R_DR + 1] = delta_s
+            row[R_DR + 2] = n_rpm
+            row[R_PSI_D] = psi_d
+            row[R_PSI_D + 1] = theta_d
+            row[R_PSI_REF] = psi_used
+            row[R_PSI_REF + 1] = theta_used
             for j in range(DIAG_N):
-                row[21 + j] = diag[j]
-            row[29] = k
-            row[30] = alpha
-            row[31] = beta
-            row[32] = Vc[i]
-            row[33] = betaVc[i]
-            row[34] = w_c[i]
+                row[R_DIAG + j] = diag[j]
+            row[R_K] = k
+            row[R_ALPHA] = alpha
+            row[R_ALPHA + 1] = beta
+            row[R_VC] = Vc[i]
+            row[R_VC + 1] = betaVc[i]
+            row[R_VC + 2] = w_c[i]
             n_rec += 1
 
         # stop after the run-on time (the tick that reaches it is recorded, not integrated)
