@@ -103,7 +103,7 @@ def test_initial_state(name):
     s0 = law.initial_state(law.default_params())
     assert isinstance(s0, GuidanceState)
     assert np.all(np.isfinite(s0.to_kernel())) and s0.to_kernel().shape == (STATE_N,)
-    with pytest.raises(dataclasses.FrozenInstanceError):
+    with pytest.raises((AttributeError, dataclasses.FrozenInstanceError)):
         s0.alpha_hat = 1.0
 
 

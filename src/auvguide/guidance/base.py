@@ -63,9 +63,9 @@ class Diagnostics(NamedTuple):
     aux: float
 
 
-@dataclass(frozen=True)
-class GuidanceState:
-    """Explicit state of a law: crab-angle estimates (rad) and integrators (m s, ILOS)."""
+class GuidanceState(NamedTuple):
+    """Explicit, immutable state of a law: crab-angle estimates (rad) and the ILOS integrators
+    (see guidance/ilos.py for their unit). A NamedTuple: cheap to build at 5 Hz to 10 kHz."""
 
     alpha_hat: float = 0.0
     beta_hat: float = 0.0
@@ -73,11 +73,11 @@ class GuidanceState:
     z_int: float = 0.0
 
     def to_kernel(self) -> np.ndarray:
-        return np.array([self.alpha_hat, self.beta_hat, self.y_int, self.z_int], dtype=float)
+        return np.array(self, dtype=float)
 
     @classmethod
     def from_kernel(cls, s: np.ndarray) -> "GuidanceState":
-        return cls(*(float(v) for v in s[:STATE_N]))
+        return cls._make(s[:STATE_N].tolist())
 
 
 class CrabAngles(NamedTuple):
@@ -110,17 +110,25 @@ class GuidanceLaw:
             raise ConfigError("params", f"{self.name} expects {self.params_type.__name__}, got {type(params).__name__}")
         if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
             raise ConfigError("dt", f"must be finite and > 0, got {dt!r}")
-        pos = np.array(p_ned, dtype=float).reshape(-1)
-        if pos.shape != (3,) or not np.all(np.isfinite(pos)):
+        try:
+            x, y, z = (float(v) for v in p_ned)
+        except (TypeError, ValueError):
+            raise ConfigError("p_ned", f"must be a finite NED 3-vector, got {p_ned!r}") from None
+        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
             raise ConfigError("p_ned", f"must be a finite NED 3-vector, got {p_ned!r}")
+        pos = np.array((x, y, z))
         if crab is None:
             if self.needs_crab:
                 raise ConfigError("crab", f"{self.name} needs measured crab angles (alpha, beta)")
-            crab_arr = np.array([math.nan, math.nan])
+            crab_arr = np.array((math.nan, math.nan))
         else:
-            crab_arr = np.array(crab, dtype=float).reshape(-1)
-            if crab_arr.shape != (2,) or (self.needs_crab and not np.all(np.isfinite(crab_arr))):
+            try:
+                a, b = (float(v) for v in crab)
+            except (TypeError, ValueError):
+                raise ConfigError("crab", f"must be (alpha, beta) in rad, got {crab!r}") from None
+            if self.needs_crab and not (math.isfinite(a) and math.isfinite(b)):
                 raise ConfigError("crab", f"must be finite (alpha, beta) in rad, got {crab!r}")
+            crab_arr = np.array((a, b))
         s_next = np.empty(STATE_N)
         diag = np.empty(DIAG_N)
         psi_d, theta_d = self.kernel(
@@ -128,8 +136,8 @@ class GuidanceLaw:
         )
         return (
             GuidanceCommand(float(psi_d), float(theta_d)),
-            Diagnostics(*(float(v) for v in diag)),
-            GuidanceState.from_kernel(s_next),
+            Diagnostics._make(diag.tolist()),
+            GuidanceState._make(s_next.tolist()),
         )
 
 

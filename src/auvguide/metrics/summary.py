@@ -60,7 +60,17 @@ class Span:
 
 
 # Keys of the dictionary, in a stable order (sweeps build tables from it).
-STATUS_KEYS = ("completed", "t_complete_s", "t_end_s", "span_start_s", "span_end_s", "n_samples")
+STATUS_KEYS = (
+    "completed",
+    "t_complete_s",
+    "t_end_s",
+    "span_start_s",
+    "span_end_s",
+    "n_samples",
+    "n_missed_waypoints",
+    "t_first_miss_s",
+    "accepted_all",
+)
 TRACK_KEYS = (
     "rmse_cross_track_m",
     "rmse_vertical_track_m",
@@ -110,12 +120,42 @@ def completion_index(k_active, n_waypoints: int) -> int | None:
     return int(hit[0]) if hit.size else None
 
 
+def _missed_waypoints(channels, n: int, wpts: np.ndarray, R: float, k_active: np.ndarray):
+    """``(number of missed waypoints, index of the first miss or None)`` from the trace."""
+    if wpts.ndim != 2 or wpts.shape[1] != 3 or len(wpts) < 2:
+        raise ConfigError("waypoints", f"must be N x 3 with N >= 2, got shape {wpts.shape}")
+    if not (math.isfinite(R) and R > 0):
+        raise ConfigError("acceptance_radius", f"must be finite and > 0, got {R!r}")
+    try:
+        p = np.column_stack([_channel(channels, c, n) for c in ("x", "y", "z")])
+        x_e = _channel(channels, "x_e", n)
+    except _Missing:
+        return math.nan, None
+    k = np.rint(k_active).astype(int)
+    last = len(wpts) - 1
+    tol = R * (1.0 + 1e-9)
+    misses = []
+    for j in np.flatnonzero(np.diff(k) > 0) + 1:
+        reached = min(k[j], last)
+        if np.linalg.norm(p[j] - wpts[reached]) > tol:
+            misses.append(j)
+    k_end = k[-1]
+    if k_end < last:  # stuck on segment k_end: missed waypoint k_end + 1 when it passed it
+        L = float(np.linalg.norm(wpts[k_end + 1] - wpts[k_end]))
+        on = np.flatnonzero((k == k_end) & (x_e > L) & (np.linalg.norm(p - wpts[k_end + 1], axis=1) > tol))
+        if on.size:
+            misses.append(int(on[0]))
+    return float(len(misses)), (min(misses) if misses else None)
+
+
 def compute_metrics(
     channels: Mapping[str, Any],
     *,
     n_waypoints: int,
     span: Span | None = None,
     settling_threshold: float = 1.0,
+    waypoints=None,
+    acceptance_radius: float | None = None,
 ) -> dict[str, float]:
     """Metrics of one run as ``{key: float}`` with the keys of :data:`METRIC_KEYS`.
 
@@ -126,6 +166,16 @@ def compute_metrics(
 
     A metric whose channels are missing is NaN (keys are always present). ``completed`` is 1.0 or
     0.0; ``t_complete_s`` is NaN for a run that never completes.
+
+    With ``waypoints`` (N x 3) and ``acceptance_radius`` R (m), missed waypoints are detected from the
+    trace (channels ``x y z k_active x_e``): a switch to segment k+1 at a sample farther than R from
+    waypoint k+1 was made by a fallback rule (e.g. "passed the end"), i.e. the waypoint was missed;
+    a run that never completes missed its active segment's end waypoint at the first sample with
+    ``x_e > L_k`` (beyond the waypoint's plane) farther than R from it. ``n_missed_waypoints``,
+    ``t_first_miss_s`` (NaN if none) and ``accepted_all`` (1.0: completed with every waypoint
+    accepted inside R) report it; for a run that never completes the span ends at the first miss
+    (``span.end == "complete"``), so its metrics do not average the time spent following the missed
+    segment's extension.
     """
     span = Span() if span is None else span
     if not isinstance(span, Span):
@@ -150,9 +200,15 @@ def compute_metrics(
     completed = i_c is not None
     t_complete = float(t[i_c]) if completed else math.nan
 
+    n_missed, i_miss = math.nan, None
+    if waypoints is not None and acceptance_radius is not None:
+        n_missed, i_miss = _missed_waypoints(channels, t.size, np.asarray(waypoints, dtype=float), float(acceptance_radius), k_active)
+
     stop = t.size  # exclusive index
     if span.end == "complete" and completed:
         stop = i_c  # the samples before the first one on the extension
+    elif span.end == "complete" and i_miss is not None:
+        stop = i_miss + 1  # up to the sample at which the run missed its waypoint
     mask = np.zeros(t.size, dtype=bool)
     mask[:stop] = True
     mask &= t >= span.start
@@ -171,6 +227,9 @@ def compute_metrics(
         span_start_s=float(t[idx[0]]),
         span_end_s=float(t[idx[-1]]),
         n_samples=float(idx.size),
+        n_missed_waypoints=float(n_missed),
+        t_first_miss_s=float(t[i_miss]) if i_miss is not None else math.nan,
+        accepted_all=(1.0 if (completed and n_missed == 0) else 0.0) if not math.isnan(n_missed) else math.nan,
     )
     ts = t[idx]
 

@@ -93,26 +93,27 @@ class Segment:
         e.flags.writeable = False
         object.__setattr__(self, "start", s)
         object.__setattr__(self, "end", e)
+        seg = np.empty(SEG_N)
+        fill_segment_kernel(seg, *s, *e)
+        object.__setattr__(self, "_layout", seg)
 
     @property
     def pi_h(self) -> float:
-        return path_angles_kernel(*self.start, *self.end)[0]
+        return float(self._layout[6])
 
     @property
     def pi_v(self) -> float:
-        return path_angles_kernel(*self.start, *self.end)[1]
+        return float(self._layout[7])
 
     @property
     def length(self) -> float:
         return float(np.linalg.norm(self.end - self.start))
 
     def to_kernel(self) -> np.ndarray:
-        """The ``SEG_N`` float layout used by compiled kernels."""
-        seg = np.empty(SEG_N)
-        fill_segment_kernel(seg, *self.start, *self.end)
-        return seg
+        """The ``SEG_N`` float layout used by compiled kernels (computed once; kernels only read it)."""
+        return self._layout
 
     def track_errors(self, p_ned) -> tuple[float, float, float]:
         """``(x_e, y_e, z_e)`` (m) of ``p_ned`` in this segment's path frame."""
         p = np.asarray(p_ned, dtype=float)
-        return track_errors_kernel(self.to_kernel(), p[0], p[1], p[2])
+        return track_errors_kernel(self._layout, p[0], p[1], p[2])

@@ -101,17 +101,29 @@ def orderings(experiment: str, summary: dict) -> list[tuple[str, bool | None, st
             ev = ", ".join(f"{l} {_fmt(v)}" for l, v in vals.items()) + f" vs {base} {_fmt(m(base, key))}"
             res.append((f"fixed-time laws below ALOS in {name}", ok, ev))
     if experiment == "curved" and "tvld-afxtlos" in summary:
-        others = [l for l in summary if l != "tvld-afxtlos"]
+        others = [l for l in summary if l not in ("tvld-afxtlos", "alos")]
         for key in ("rmse_cross_track_m", "rmse_vertical_track_m"):
             ok = all(m("tvld-afxtlos", key) <= m(l, key) for l in others)
-            res.append((f"TVLD-AFxTLOS best on the curve in {key}", ok, ", ".join(f"{l} {_fmt(m(l, key))}" for l in summary)))
+            res.append((f"TVLD-AFxTLOS best on the curve in {key}", ok, ", ".join(f"{l} {_fmt(m(l, key))}" for l in ["tvld-afxtlos", *others])))
     if experiment == "curved" and "alos" in summary:
-        frac = m("alos", "completed")
-        res.append(("ALOS fails to complete the curve at R = 4 m", frac < 1.0, f"ALOS (R = 4 m) completed in {_fmt(100 * frac, 0)} % of seeds"))
+        acc = m("alos", "accepted_all")
+        res.append((
+            "ALOS fails to follow the curve at R = 4 m (misses waypoints)",
+            acc < 1.0,
+            f"ALOS (R = 4 m) missed {_fmt(m('alos', 'n_missed_waypoints'), 1)} waypoints on average; "
+            f"accepted every waypoint in {_fmt(100 * acc, 0)} % of seeds",
+        ))
     for label in summary:
-        frac = m(label, "completed")
-        if math.isfinite(frac) and frac < 1.0 and not (experiment == "curved" and label == "alos"):
-            res.append((f"{label} completes the path", False, f"completed in {_fmt(100 * frac, 0)} % of seeds"))
+        if experiment == "curved" and label == "alos":
+            continue
+        acc = m(label, "accepted_all")
+        if math.isfinite(acc) and acc < 1.0:
+            res.append((
+                f"{label} follows the path (every waypoint accepted within R)",
+                False,
+                f"missed {_fmt(m(label, 'n_missed_waypoints'), 1)} waypoints on average (first at "
+                f"{_fmt(m(label, 't_first_miss_s'), 1)} s); completed {_fmt(100 * m(label, 'completed'), 0)} % of seeds",
+            ))
     return res
 
 
@@ -124,13 +136,14 @@ def results_markdown(experiment: str, scenario_id: str, seeds: int, summary: dic
         f"Scenario `{scenario_id}`, {seeds} disturbance seed(s), made by `{command}` in {wall_s:.1f} s.",
         "Ours: mean ± standard deviation over seeds (metrics over the span t = 0 to path completion; see docs/metrics.md).",
         "Paper: the single runs reported in its text. `n/a`: the paper reports no number.",
+        "`missed wpts`: waypoints passed without entering the acceptance sphere (the fallback switched; mean over seeds).",
         "",
-        "| law | completed | " + " | ".join(f"{name} ours | paper" for _, name in TABLE_METRICS[:4]) + " | " + " | ".join(name for _, name in TABLE_METRICS[4:]) + " |",
-        "|---|---|" + "---|---|" * 4 + "---|" * len(TABLE_METRICS[4:]),
+        "| law | completed | missed wpts | " + " | ".join(f"{name} ours | paper" for _, name in TABLE_METRICS[:4]) + " | " + " | ".join(name for _, name in TABLE_METRICS[4:]) + " |",
+        "|---|---|---|" + "---|---|" * 4 + "---|" * len(TABLE_METRICS[4:]),
     ]
     for label, stats in summary.items():
         comp = stats.get("completed", {}).get("mean", math.nan)
-        row = [f"`{label}`", f"{_fmt(100 * comp, 0)} %"]
+        row = [f"`{label}`", f"{_fmt(100 * comp, 0)} %", _fmt(stats.get("n_missed_waypoints", {}).get("mean", math.nan), 1)]
         for key, _ in TABLE_METRICS[:4]:
             s = stats.get(key, {})
             row.append(f"{_fmt(s.get('mean'))} ± {_fmt(s.get('std'))}")
@@ -171,10 +184,9 @@ def reproduce(
     simulate_case: Callable | None = None,
 ) -> dict:
     """Run the study and write its files into ``out_dir``; return the results.json content."""
-    from auvguide.metrics import compute_metrics
     from auvguide.plotting.figures import paper_figures, save_figures
     from auvguide.scenarios.catalogue import load_scenario
-    from auvguide.scenarios.runner import prepare_case, simulate_prepared
+    from auvguide.scenarios.runner import case_metrics, prepare_case, simulate_prepared
 
     if experiment not in EXPERIMENTS:
         raise ConfigError("experiment", f"must be one of {', '.join(EXPERIMENTS)}, got {experiment!r}")
@@ -203,7 +215,7 @@ def reproduce(
         for seed in range(seeds):
             for r in runs:
                 result = simulate_prepared(prepared[r.label], seed) if simulate_case is None else simulate_case(prepared[r.label], seed)
-                metrics = compute_metrics(result, n_waypoints=len(prepared[r.label].waypoints))
+                metrics = case_metrics(prepared[r.label], result)
                 per_run[r.label].append(metrics)
                 result.save(tmp / "traces" / f"{r.label}_seed{seed}.parquet")
                 if seed == 0:

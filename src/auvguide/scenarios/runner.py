@@ -20,7 +20,7 @@ import json
 import math
 import shutil
 import tempfile
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
 from typing import Any, Mapping
@@ -52,17 +52,18 @@ class PreparedCase:
 
 def scenario_to_doc(scenario: Scenario) -> dict:
     """The scenario as a plain TOML-shaped dict (round-trips through :func:`parse_scenario`)."""
+    from dataclasses import fields, is_dataclass
 
     def plain(v):
+        if is_dataclass(v):
+            return {f.name: plain(getattr(v, f.name)) for f in fields(v)}
         if isinstance(v, (MappingProxyType, dict)):
             return {k: plain(x) for k, x in v.items()}
         if isinstance(v, (tuple, list)):
             return [plain(x) for x in v]
         return v
 
-    doc = asdict(scenario)
-    doc["guidance"] = {k: dict(v) for k, v in scenario.guidance.items()}
-    return plain(doc)
+    return plain(scenario)
 
 
 def apply_overrides(doc: dict, law: str, overrides: Mapping[str, Any]) -> dict:
@@ -269,7 +270,9 @@ def case_metrics(case: PreparedCase, result) -> dict[str, float]:
     """The metrics of one run of ``case`` (docs/metrics.md)."""
     from auvguide.metrics import compute_metrics
 
-    return compute_metrics(result, n_waypoints=len(case.waypoints))
+    return compute_metrics(
+        result, n_waypoints=len(case.waypoints), waypoints=case.waypoints, acceptance_radius=case.switching.R
+    )
 
 
 def run_case(scenario, law: str, overrides: Mapping[str, Any], seed: int) -> dict[str, float]:
