@@ -76,7 +76,7 @@ def test_failures_are_recorded_not_fatal(tmp_path):
         """))
     summary = run_sweep(spec, tmp_path / "out", executor=LocalExecutor(2), chunksize=1)
     assert (summary.ok, summary.failed) == (2, 6)
-    df = load_results(tmp_path / "out").set_index(["param.guidance.k1", "param.guidance.mu", "seed"])
+    df = load_results(tmp_path / "out").set_index(["param.guidance.k1", "param.guidance.mu", "seed"]).sort_index()
     raised = df.loc[2.0]
     assert (raised["status"] == "failed").all()
     assert raised["error"].str.startswith("RuntimeError: synthetic failure: guidance.k1 = 2.0 > 1.5").all()

@@ -18,6 +18,8 @@ PNG = b"\x89PNG\r\n\x1a\n"
 @pytest.fixture
 def grid_sweep(tmp_path):
     write_scenario(tmp_path / "scenario.toml", synthetic='fail_above = { "guidance.k1" = 3 }\n')
+    (tmp_path / "scenario.toml").write_text(
+        (tmp_path / "scenario.toml").read_text().replace("steps = 60", "steps = 150"))
     spec = load_spec(write_spec(tmp_path / "spec.toml", """
         laws = ["alos", "afxtlos"]
         seeds = 4
@@ -45,32 +47,46 @@ def test_report_tables_and_figures(grid_sweep):
         assert png.read_bytes()[:8] == PNG
 
     df = load_results(grid_sweep)
-    ok = df[df["status"] == "ok"]
-    # summary_by_law = pandas statistics of the ok runs
+    ok = df[(df["status"] == "ok") & (df["metric.completed"] == 1.0)]  # the counted runs
+    assert 0 < len(ok) < len(df[df["status"] == "ok"])  # some ok runs did not complete: not counted
+    assert rep.n_counted == len(ok)
+    counts = rep.runs_by_law.set_index("law")
+    for law in ("alos", "afxtlos"):
+        sub = df[df["law"] == law]
+        assert counts.loc[law, "runs"] == 48 and counts.loc[law, "failed"] == 12
+        assert counts.loc[law, "counted"] == (ok["law"] == law).sum()
+        assert counts.loc[law, "incomplete"] == ((sub["status"] == "ok") & (sub["metric.completed"] == 0)).sum()
+        assert counts.loc[law, "completion_rate"] == pytest.approx(
+            sub.loc[sub["status"] == "ok", "metric.completed"].mean(), rel=1e-12)
+    assert "completed" not in set(rep.summary_by_law["metric"])  # it is the completion rate above
+    # summary_by_law = pandas statistics of the counted runs
     row = rep.summary_by_law.set_index(["law", "metric"]).loc[("afxtlos", "rmse_cross_track_m")]
     v = ok.loc[ok["law"] == "afxtlos", "metric.rmse_cross_track_m"]
-    assert row["n"] == len(v) == 3 * 3 * 4
+    assert row["n"] == len(v)
     assert row["mean"] == pytest.approx(v.mean(), rel=1e-12)
     assert row["std"] == pytest.approx(v.std(ddof=1), rel=1e-12)
     assert row["p95"] == pytest.approx(np.percentile(v, 95), rel=1e-12)
     # best = argmin of the per-set mean over seeds
-    means = ok[ok["law"] == "alos"].groupby(["param.guidance.k1", "param.guidance.Delta_h"])[
-        "metric.rmse_vertical_track_m"].mean()
+    per_set = ok[ok["law"] == "alos"].groupby(["param.guidance.k1", "param.guidance.Delta_h"])[
+        "metric.rmse_vertical_track_m"].agg(["mean", "count"])
+    means = per_set.loc[per_set["count"] == 4, "mean"]  # sets with every seed counted rank first
+    assert len(means) > 0
     k1, dh = means.idxmin()
     best = rep.best.set_index(["law", "metric"]).loc[("alos", "rmse_vertical_track_m")]
     assert (best["guidance.k1"], best["guidance.Delta_h"]) == (k1, dh)
     assert best["mean"] == pytest.approx(means.min(), rel=1e-12) and best["goal"] == "min"
-    assert best["n_ok"] == 4 and best["n_failed"] == 0
+    assert best["n"] == 4 and best["n_not_counted"] == 0
     # per parameter value
     by_param = rep.summary_by_param
     sel = by_param[(by_param["law"] == "alos") & (by_param["param"] == "guidance.k1")
                    & (by_param["metric"] == "rmse_cross_track_m")]
-    assert sorted(sel["value"]) == [0.5, 1.0, 2.0]  # k1 = 4: no ok run
+    expected_values = sorted(ok.loc[ok["law"] == "alos", "param.guidance.k1"].unique())
+    assert sorted(sel["value"]) == expected_values and 4.0 not in expected_values  # k1 = 4: no ok run
     m = ok[(ok["law"] == "alos") & (ok["param.guidance.k1"] == 1.0)]["metric.rmse_cross_track_m"].mean()
     assert sel.set_index("value").loc[1.0, "mean"] == pytest.approx(m, rel=1e-12)
     # CSV and Markdown hold the same table
     csv = pd.read_csv(rep.out_dir / "best.csv")
-    assert len(csv) == len(rep.best) == 2 * 6
+    assert len(csv) == len(rep.best) == 2 * 5  # two laws x the metrics but `completed`
     md = (rep.out_dir / "best.md").read_text().splitlines()
     assert md[0].startswith("| law | metric | goal | mean |") and len(md) == 2 + len(csv)
     failures = pd.read_csv(rep.out_dir / "failures.csv")
@@ -89,8 +105,9 @@ def test_random_parameters_are_binned_and_get_no_heatmap(tmp_path):
         "guidance.k1" = {low = 0.5, high = 2, n = 30}
         """))
     run_sweep(spec, tmp_path / "out", executor=InlineExecutor())
-    rep = sweep_report(tmp_path / "out", tmp_path / "elsewhere")
+    rep = sweep_report(tmp_path / "out", tmp_path / "elsewhere", include_incomplete=True)
     assert rep.out_dir == tmp_path / "elsewhere" and rep.heatmap_params == ()
+    assert rep.n_counted == 60 and (rep.runs_by_law["incomplete"] > 0).all()  # counted anyway
     assert not any(p.name.startswith("heatmap_") for p in rep.files)
     sel = rep.summary_by_param[(rep.summary_by_param["param"] == "guidance.mu")
                                & (rep.summary_by_param["metric"] == "rmse_cross_track_m")]
@@ -107,7 +124,7 @@ def test_metric_direction_and_markdown():
 def test_cli_report(grid_sweep, capsys):
     assert main(["sweep-report", str(grid_sweep)]) == 0
     out = capsys.readouterr().out
-    assert out.startswith("report of 96 runs (24 failed) in ")
+    assert out.startswith("report of 96 runs (24 failed, ")
     assert main(["sweep-report", str(grid_sweep / "nope")]) == 2
     with pytest.raises(ConfigError):
         sweep_report(grid_sweep / "nope")

@@ -59,6 +59,8 @@ def register(sub) -> None:
     )
     r.add_argument("dir", metavar="DIR", help="results directory of `auvguide sweep`")
     r.add_argument("--out", metavar="REPORT_DIR", help="where to write the report (default DIR/report)")
+    r.add_argument("--include-incomplete", action="store_true",
+                   help="count runs that did not complete the path in the statistics (default: only in the counts)")
     r.set_defaults(func=run_report)
 
 
@@ -138,8 +140,9 @@ def run(args) -> int:
 def run_report(args) -> int:
     from auvguide.sweep import sweep_report
 
-    report = sweep_report(args.dir, args.out)
-    print(f"report of {report.n_runs} runs ({report.n_failed} failed) in {report.out_dir}:")
+    report = sweep_report(args.dir, args.out, include_incomplete=args.include_incomplete)
+    print(f"report of {report.n_runs} runs ({report.n_failed} failed, {report.n_counted} in the statistics) "
+          f"in {report.out_dir}:")
     for path in report.files:
         print(f"  {path}")
     return 0

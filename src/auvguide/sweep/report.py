@@ -2,13 +2,17 @@
 
 Written to ``DIR/report`` (or another directory):
 
+* ``runs_by_law.csv|md`` - per law: runs, ok, failed, incomplete (ok but ``completed = 0``) and the
+  completion rate of the ok runs;
 * ``summary_by_law.csv|md`` - per law and metric: n, mean, std, min, p5, p25, p50, p75, p95, max
-  over the ``ok`` runs, and the run counts per law (``runs_by_law.csv``);
+  over the *counted* runs: status ``ok`` and, when the task reports ``completed``, a completed path
+  (docs/metrics.md: a run that did not complete is never averaged with completed ones without
+  saying so; ``include_incomplete=True`` counts them too);
 * ``summary_by_param.csv|md`` - the same statistics per law, varied parameter and parameter value
   (parameters with more than 12 distinct values, e.g. random draws, are binned into 5 quantile bins);
-* ``best.csv|md`` - per law and metric, the parameter set with the best mean over its seeds (lowest,
-  except for metrics named ``completed*``: highest). Parameter sets with a failed run are ranked only
-  when no parameter set of that law ran without failures;
+* ``best.csv|md`` - per law and metric, the parameter set with the best mean over its counted seeds
+  (lowest, except for metrics named ``completed*`` or ``accepted*``: highest). Parameter sets with a failed or
+  not-counted run are ranked only when no parameter set of that law has all its runs counted;
 * ``failures.csv`` - every failed run with its error (only when there are some);
 * ``box_<metric>.png`` - a box per law;
 * ``heatmap_<metric>.png`` - when exactly two parameters vary on a grid: the mean metric per cell,
@@ -33,6 +37,7 @@ from auvguide.sweep.store import METRIC_PREFIX, PARAM_PREFIX, load_results
 PERCENTILES = (5, 25, 50, 75, 95)
 MAX_DISTINCT = 12  # more distinct values than this: a continuous (random) parameter, binned
 N_BINS = 5
+COMPLETED = METRIC_PREFIX + "completed"
 
 
 @dataclass(frozen=True)
@@ -43,6 +48,8 @@ class SweepReport:
     files: list[Path]
     n_runs: int
     n_failed: int
+    n_counted: int
+    runs_by_law: pd.DataFrame
     summary_by_law: pd.DataFrame
     summary_by_param: pd.DataFrame
     best: pd.DataFrame
@@ -50,8 +57,8 @@ class SweepReport:
 
 
 def higher_is_better(metric: str) -> bool:
-    """Whether a larger value of ``metric`` is better (``completed*``); every other metric: lower."""
-    return metric.startswith("completed")
+    """Whether a larger value of ``metric`` is better (``completed*``, ``accepted*``); else lower."""
+    return metric.startswith(("completed", "accepted"))
 
 
 def _stats(values: pd.Series) -> dict[str, float]:
@@ -101,32 +108,32 @@ def _value_groups(series: pd.Series) -> pd.Series:
     return bins.astype(str)
 
 
-def _best(ok: pd.DataFrame, df: pd.DataFrame, params: list[str], metrics: list[str]) -> pd.DataFrame:
+def _best(counted: pd.DataFrame, df: pd.DataFrame, params: list[str], metrics: list[str]) -> pd.DataFrame:
+    """Per law and metric: the parameter set with the best mean (see the module docstring)."""
     rows = []
-    keys = ["law"] + params
-    failed_sets = df[df["status"] == "failed"].groupby(keys, dropna=False).size() if params else None
-    for law, sub in ok.groupby("law", sort=True):
+    not_counted = df.drop(index=counted.index)
+    for law, sub in counted.groupby("law", sort=True):
+        others = not_counted[not_counted["law"] == law]
+        if params:
+            bad = others.groupby(params).size()
         for m in metrics:
+            goal_max = higher_is_better(_short(m))
             if params:
-                g = sub.groupby(params, dropna=False)[m].agg(["mean", "std", "count"]).dropna(subset=["mean"])
+                g = sub.groupby(params)[m].agg(["mean", "std", "count"])
             else:
-                vals = sub[m].dropna()
-                g = pd.DataFrame({"mean": [vals.mean()], "std": [vals.std()], "count": [vals.size]}).dropna(subset=["mean"])
+                vals = sub[m]
+                g = pd.DataFrame({"mean": [vals.mean()], "std": [vals.std()], "count": [vals.count()]})
+            g = g.dropna(subset=["mean"])
             if g.empty:
                 continue
-            if params:
-                fails = [int(failed_sets.get((law, *(idx if isinstance(idx, tuple) else (idx,))), 0))
-                         for idx in g.index]
-            else:
-                fails = [int((df[(df["law"] == law)]["status"] == "failed").sum())]
-            g = g.assign(n_failed=fails)
-            clean = g[g["n_failed"] == 0]
+            g["n_not_counted"] = bad.reindex(g.index, fill_value=0).to_numpy() if params else len(others)
+            clean = g[g["n_not_counted"] == 0]
             pool = clean if not clean.empty else g
-            idx = pool["mean"].idxmax() if higher_is_better(_short(m)) else pool["mean"].idxmin()
+            idx = pool["mean"].idxmax() if goal_max else pool["mean"].idxmin()
             best = pool.loc[idx]
-            row = {"law": law, "metric": _short(m), "goal": "max" if higher_is_better(_short(m)) else "min",
-                   "mean": float(best["mean"]), "std": float(best["std"]), "n_ok": int(best["count"]),
-                   "n_failed": int(best["n_failed"])}
+            row = {"law": law, "metric": _short(m), "goal": "max" if goal_max else "min",
+                   "mean": float(best["mean"]), "std": float(best["std"]), "n": int(best["count"]),
+                   "n_not_counted": int(best["n_not_counted"])}
             if params:
                 values = idx if isinstance(idx, tuple) else (idx,)
                 row.update({_short(p): float(v) for p, v in zip(params, values)})
@@ -144,22 +151,22 @@ def _safe(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "_", name)
 
 
-def _box_plot(ok: pd.DataFrame, metric: str, laws: list[str], path: Path) -> None:
+def _box_plot(runs: pd.DataFrame, metric: str, laws: list[str], path: Path) -> None:
     from matplotlib.figure import Figure
 
-    data = [ok.loc[ok["law"] == law, metric].dropna().to_numpy() for law in laws]
+    data = [runs.loc[runs["law"] == law, metric].dropna().to_numpy() for law in laws]
     keep = [(law, d) for law, d in zip(laws, data) if d.size]
     fig = Figure(figsize=(1.6 + 1.3 * max(1, len(keep)), 3.6), layout="constrained")
     ax = fig.add_subplot()
     if keep:
         ax.boxplot([d for _, d in keep], tick_labels=[law for law, _ in keep])
     ax.set_ylabel(_short(metric))
-    ax.set_title(f"{_short(metric)} per law ({sum(d.size for _, d in keep)} ok runs)")
+    ax.set_title(f"{_short(metric)} per law ({sum(d.size for _, d in keep)} runs)")
     ax.grid(True, axis="y", alpha=0.3)
     fig.savefig(path, dpi=100)
 
 
-def _heatmap(ok: pd.DataFrame, metric: str, laws: list[str], pair: tuple[str, str], all_df: pd.DataFrame,
+def _heatmap(runs: pd.DataFrame, metric: str, laws: list[str], pair: tuple[str, str], all_df: pd.DataFrame,
              path: Path) -> None:
     from matplotlib.figure import Figure
 
@@ -169,7 +176,7 @@ def _heatmap(ok: pd.DataFrame, metric: str, laws: list[str], pair: tuple[str, st
     fig = Figure(figsize=(0.6 + 4.2 * len(laws), 3.8), layout="constrained")
     axes = fig.subplots(1, len(laws), squeeze=False)[0]
     for ax, law in zip(axes, laws):
-        sub = ok[ok["law"] == law]
+        sub = runs[runs["law"] == law]
         table = sub.groupby([py, px])[metric].mean().unstack(px).reindex(index=ys, columns=xs)
         grid = table.to_numpy(dtype=float)
         im = ax.imshow(grid, origin="lower", aspect="auto", cmap="viridis_r" if not higher_is_better(_short(metric)) else "viridis")
@@ -186,16 +193,20 @@ def _heatmap(ok: pd.DataFrame, metric: str, laws: list[str], pair: tuple[str, st
     fig.savefig(path, dpi=100)
 
 
-def sweep_report(sweep_dir: str | Path, out_dir: str | Path | None = None) -> SweepReport:
+def sweep_report(sweep_dir: str | Path, out_dir: str | Path | None = None, *,
+                 include_incomplete: bool = False) -> SweepReport:
     """Write the report of ``sweep_dir`` (see the module docstring) and return what was written."""
     df = load_results(sweep_dir)
     out = Path(out_dir) if out_dir is not None else Path(sweep_dir) / "report"
     out.mkdir(parents=True, exist_ok=True)
     params = [c for c in df.columns if c.startswith(PARAM_PREFIX)]
-    metrics = [c for c in df.columns if c.startswith(METRIC_PREFIX)]
+    has_completed = COMPLETED in df.columns
+    metrics = [c for c in df.columns if c.startswith(METRIC_PREFIX) and c != COMPLETED]
     varied = [p for p in params if df[p].nunique(dropna=True) > 1]
     laws = sorted(df["law"].unique())
-    ok = df[df["status"] == "ok"]
+    ok = df["status"] == "ok"
+    incomplete = ok & (df[COMPLETED] != 1.0) if has_completed else pd.Series(False, index=df.index)
+    counted = df[ok & (include_incomplete | ~incomplete)]
     files: list[Path] = []
 
     def write(name: str, table: pd.DataFrame) -> str:
@@ -205,60 +216,69 @@ def sweep_report(sweep_dir: str | Path, out_dir: str | Path | None = None) -> Sw
         files.extend([out / f"{name}.csv", out / f"{name}.md"])
         return md
 
-    counts = (df.groupby("law")["status"].value_counts().unstack(fill_value=0)
-              .reindex(columns=["ok", "failed"], fill_value=0).reset_index())
-    counts.insert(1, "runs", counts["ok"] + counts["failed"])
-    counts.to_csv(out / "runs_by_law.csv", index=False)
-    files.append(out / "runs_by_law.csv")
+    counts = pd.DataFrame([{
+        "law": law,
+        "runs": int((df["law"] == law).sum()),
+        "ok": int((ok & (df["law"] == law)).sum()),
+        "failed": int((~ok & (df["law"] == law)).sum()),
+        "incomplete": int((incomplete & (df["law"] == law)).sum()),
+        "counted": int((counted["law"] == law).sum()),
+    } for law in laws])
+    if has_completed:
+        counts["completion_rate"] = [df.loc[ok & (df["law"] == law), COMPLETED].mean() for law in laws]
+    md_counts = write("runs_by_law", counts)
 
-    by_law = pd.DataFrame([{"law": law, "metric": _short(m), **_stats(ok.loc[ok["law"] == law, m])}
+    by_law = pd.DataFrame([{"law": law, "metric": _short(m), **_stats(counted.loc[counted["law"] == law, m])}
                            for law in laws for m in metrics])
     md_law = write("summary_by_law", by_law)
 
     rows = []
     for law in laws:
-        sub = ok[ok["law"] == law]
+        sub = counted[counted["law"] == law]
         for p in varied:
             groups = _value_groups(df[p]).loc[sub.index]
             for value, idx in sub.groupby(groups, sort=True).groups.items():
                 for m in metrics:
+                    stats = _stats(sub.loc[idx, m])
                     rows.append({"law": law, "param": _short(p), "value": value, "metric": _short(m),
-                                 **{k: v for k, v in _stats(sub.loc[idx, m]).items()
-                                    if k in ("n", "mean", "std", "p5", "p50", "p95")}})
+                                 **{k: stats[k] for k in ("n", "mean", "std", "p5", "p50", "p95")}})
     by_param = pd.DataFrame(rows, columns=["law", "param", "value", "metric", "n", "mean", "std", "p5", "p50", "p95"])
     md_param = write("summary_by_param", by_param)
 
-    best = _best(ok, df, varied, metrics)
+    best = _best(counted, df, varied, metrics)
     md_best = write("best", best)
 
-    failed = df[df["status"] == "failed"]
+    failed = df[~ok]
     if not failed.empty:
-        cols = ["run_id", "law", "seed", *varied, "error"]
-        failed[cols].rename(columns=_short).to_csv(out / "failures.csv", index=False)
+        failed[["run_id", "law", "seed", *varied, "error"]].rename(columns=_short).to_csv(
+            out / "failures.csv", index=False)
         files.append(out / "failures.csv")
 
     figures = []
     for m in metrics:
         path = out / f"box_{_safe(_short(m))}.png"
-        _box_plot(ok, m, laws, path)
+        _box_plot(counted, m, laws, path)
         figures.append(path)
     pair = _heatmap_params(df, varied)
     if pair:
         for m in metrics:
             path = out / f"heatmap_{_safe(_short(m))}.png"
-            _heatmap(ok, m, laws, pair, df, path)
+            _heatmap(counted, m, laws, pair, df, path)
             figures.append(path)
     files.extend(figures)
 
+    what = "ok runs" if include_incomplete or not has_completed else "ok runs that completed the path"
     lines = [f"# Sweep report: {Path(sweep_dir).resolve().name}", "",
-             f"{len(df)} runs, {len(failed)} failed. Statistics over the ok runs.", "",
-             "## Runs per law", "", markdown_table(counts),
+             f"{len(df)} runs: {int(ok.sum())} ok ({int(incomplete.sum())} of them incomplete), {len(failed)} failed. "
+             f"Statistics over the {len(counted)} {what}.", "",
+             "## Runs per law", "", md_counts,
              "## Metrics per law", "", md_law,
-             "## Best parameter set per metric", "", md_best if not best.empty else "(no ok runs)\n"]
+             "## Best parameter set per metric", "", md_best if not best.empty else "(no counted runs)\n"]
     if varied:
         lines += ["## Metrics per parameter value", "", md_param]
     lines += ["## Figures", ""] + [f"![{p.stem}]({p.name})" for p in figures] + [""]
     (out / "report.md").write_text("\n".join(lines), encoding="utf-8")
     files.append(out / "report.md")
-    return SweepReport(out_dir=out, files=files, n_runs=len(df), n_failed=len(failed), summary_by_law=by_law,
-                       summary_by_param=by_param, best=best, heatmap_params=pair)
+    return SweepReport(out_dir=out, files=files, n_runs=len(df), n_failed=len(failed), n_counted=len(counted),
+                       runs_by_law=counts, summary_by_law=by_law, summary_by_param=by_param, best=best,
+                       heatmap_params=pair)

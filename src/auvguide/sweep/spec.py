@@ -9,7 +9,7 @@ A spec is one ``[sweep]`` table::
     seeds = 10                           # n -> seeds 0..n-1, or an explicit list [3, 7, 11]
     draw_seed = 0                        # seed of the Generator that draws [sweep.random] values
     task = "auvguide.scenarios.runner:run_case"   # optional: "module:function" called once per run
-    nan_ok = ["t_complete_s"]            # metrics allowed to be NaN in a successful run
+    nan_ok = ["t_complete_s"]            # metrics allowed to be NaN in an ok run (default: DEFAULT_NAN_OK)
 
     [sweep.grid]                         # cartesian product of the listed values
     "guidance.k1" = [0.5, 1, 2]
@@ -48,7 +48,10 @@ import numpy as np
 from auvguide.core.errors import ConfigError
 
 DEFAULT_TASK = "auvguide.scenarios.runner:run_case"
-DEFAULT_NAN_OK = ("t_complete_s",)
+#: Metrics of ``run_case`` whose NaN means "never happened", not a broken run (docs/metrics.md): the
+#: completion time of a run that did not complete, the first missed waypoint of a run that missed
+#: none, the settling time of an error that never settled.
+DEFAULT_NAN_OK = ("t_complete_s", "t_first_miss_s", "settling_time_cross_track_s", "settling_time_vertical_track_s")
 
 _PARAM_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_\-]*(\.[A-Za-z_][A-Za-z0-9_\-]*)*$")
 _TASK_RE = re.compile(r"^[A-Za-z_][\w]*(\.[A-Za-z_][\w]*)*:[A-Za-z_][\w]*$")

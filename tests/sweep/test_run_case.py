@@ -1,0 +1,60 @@
+"""A small real sweep with the default task, auvguide.scenarios.runner:run_case (REMUS 100, paper/straight-v1)."""
+
+from __future__ import annotations
+
+import pytest
+
+from auvguide.cli.main import main
+from auvguide.core.errors import ConfigError
+from auvguide.scenarios.runner import run_case
+from auvguide.sweep import DEFAULT_TASK, load_results, load_spec
+
+pytestmark = pytest.mark.slow
+
+
+def test_straight_scenario_sweep_on_the_local_pool(tmp_path, capsys):
+    spec_path = tmp_path / "spec.toml"
+    spec_path.write_text(
+        '[sweep]\nscenario = "paper/straight-v1"\nlaws = ["afxtlos", "alos"]\nseeds = 2\n'
+        '[sweep.grid]\n"guidance.k1" = [0.5, 1]\n'
+    )
+    spec = load_spec(spec_path)
+    assert spec.task == DEFAULT_TASK and spec.scenario == "paper/straight-v1"
+    assert main(["sweep", str(spec_path), "--out", str(tmp_path / "out"), "--workers", "2", "--no-progress"]) == 0
+    assert capsys.readouterr().out.startswith("8 runs: 4 ok, 4 failed")
+    df = load_results(tmp_path / "out")
+    fx = df[df["law"] == "afxtlos"]
+    assert (fx["status"] == "ok").all() and len(fx) == 4
+    assert (fx["metric.completed"] == 1.0).all()
+    # ALOS has no k1: each of its runs is recorded with the scenario layer's error, the sweep goes on.
+    al = df[df["law"] == "alos"]
+    assert (al["status"] == "failed").all()
+    assert al["error"].str.startswith("ConfigError: guidance.alos.k1: unknown key").all()
+    # The pool's metrics are the task's metrics, bit for bit.
+    row = fx[(fx["param.guidance.k1"] == 0.5) & (fx["seed"] == 1)].iloc[0]
+    direct = run_case("paper/straight-v1", "afxtlos", {"guidance.k1": 0.5}, 1)
+    for key, value in direct.items():
+        got = row[f"metric.{key}"]
+        assert got == value or (got != got and value != value), key
+    # k1 changes the run.
+    other = fx[(fx["param.guidance.k1"] == 1.0) & (fx["seed"] == 1)].iloc[0]
+    assert other["metric.rmse_cross_track_m"] != row["metric.rmse_cross_track_m"]
+
+    assert main(["sweep-report", str(tmp_path / "out")]) == 0
+    assert (tmp_path / "out" / "report" / "best.csv").stat().st_size > 0
+
+
+def test_default_task_checks_law_names(tmp_path, capsys):
+    spec_path = tmp_path / "spec.toml"
+    spec_path.write_text('[sweep]\nscenario = "paper/straight-v1"\nlaws = ["afxtlos", "afxtlos2"]\n')
+    with pytest.raises(ConfigError) as info:
+        load_spec(spec_path)
+    assert info.value.field == "sweep.laws[1]" and "unknown guidance law 'afxtlos2'" in str(info.value)
+
+
+def test_the_example_spec_is_valid(tmp_path, capsys):
+    assert main(["sweep", "--example"]) == 0
+    path = tmp_path / "example.toml"
+    path.write_text(capsys.readouterr().out)
+    assert main(["sweep", str(path), "--dry-run"]) == 0
+    assert capsys.readouterr().out.strip() == "90 runs = 1 laws x 9 parameter sets x 10 seeds"
