@@ -44,7 +44,7 @@ def test_field_mission_completes(tmp_path, frontseat, law, mode):
     assert a["z"].max() > 1.8 and c["z"].iloc[-1] < 1.0
     end = c.iloc[-1]
     wp = np.array(run.meta["waypoints_ned"])
-    assert np.hypot(end["x"] - wp[-1, 0], end["y"] - wp[-1, 1]) < 8.0
+    assert np.hypot(end["x"] - wp[-1, 0], end["y"] - wp[-1, 1]) < 10.0
     le = leg_errors(run)
     assert le.loc["all", "rmse_y_e"] < 10.0 and le.loc["all", "rmse_z_e"] < 1.0
     # commands were sent every tick while active, in the requested mode

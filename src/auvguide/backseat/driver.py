@@ -327,6 +327,7 @@ class BackseatDriver:
         complete_tick = -1
         outcome: Outcome | None = None
         state = "wait_nav"
+        late = 0.0
         try:
             k = 0
             while outcome is None:
@@ -334,7 +335,8 @@ class BackseatDriver:
                 self._read_phase(pacer)
                 t_cycle0 = time.perf_counter()
                 sol = self.nav.solution(self.frame, k, self.dt)
-                row: dict = {"tick": k, "t": k * self.dt, "t_wall": time.time(), "link_up": self.link.connected}
+                row: dict = {"tick": k, "t": k * self.dt, "t_wall": time.time(), "wake_late": late,
+                             "link_up": self.link.connected}
                 if sol is not None:
                     row.update({f: getattr(sol, f) for f in ("lat", "lon", "x", "y", "z", "phi", "theta", "psi", "U",
                                                              "u", "v", "w", "alpha", "beta", "nav_age", "att_age",
@@ -382,8 +384,9 @@ class BackseatDriver:
                 if outcome is None:
                     if self.lockstep and self.link.connected:
                         pacer.rebase(k)
+                        late = math.nan
                     else:
-                        pacer.wait(k)
+                        late = pacer.wait(k)
         except KeyboardInterrupt:
             outcome = Outcome("interrupted", "interrupted", self._tick)
         finally:

@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 CYCLE_COLUMNS = (
-    "tick", "t", "t_wall", "cycle_latency", "state",
+    "tick", "t", "t_wall", "wake_late", "cycle_latency", "state",
     "nav_age", "att_age", "lat", "lon", "x", "y", "z", "phi", "theta", "psi", "U", "u", "v", "w",
     "alpha", "beta", "k_active", "psi_d", "theta_d", "x_e", "y_e", "z_e",
     "alpha_hat", "beta_hat", "Delta_h", "Delta_v", "aux",

@@ -185,7 +185,7 @@ class MissionConfig:
     waypoints: tuple[Waypoint, ...]
     speed: float = 1.5
     acceptance_radius: float = 5.0
-    switching: str = "sphere"
+    switching: str = "sphere-or-passed-end"
     origin: tuple[float, float] | None = None
     geodesy: str = "flat-earth"
     on_complete: str = "handback"
@@ -330,7 +330,7 @@ def mission_from_dict(doc: Mapping) -> MissionConfig:
         waypoints=tuple(wps),
         speed=m.get("speed_mps", 1.5),
         acceptance_radius=m.get("acceptance_radius_m", 5.0),
-        switching=m.get("switching", "sphere"),
+        switching=m.get("switching", "sphere-or-passed-end"),
         origin=origin,
         geodesy=m.get("geodesy", "flat-earth"),
         on_complete=m.get("on_complete", "handback"),
@@ -384,7 +384,7 @@ def example_config(law: str = "afxtlos", mode: str = "oms") -> str:
 name = "field-straight"
 speed_mps = 1.5              # commanded speed through the water (OMS speed is sent in knots)
 acceptance_radius_m = 5.0    # waypoint acceptance sphere (paper eq. wpt_acceptance_R)
-switching = "sphere"         # auvguide.paths.switching policy name
+switching = "sphere-or-passed-end"  # auvguide.paths.switching policy: the sphere, or passing the leg's end
 geodesy = "flat-earth"       # or "ltp" (exact local tangent plane); see docs/backseat.md for the error
 on_complete = "handback"     # handback | surface | stop
 # origin = {{ lat_deg = 40.4237, lon_deg = -86.9212 }}

@@ -6,7 +6,8 @@ solution, speed, mode), ``$C`` (attitude and pressure depth), ``$DVL`` (body vel
 position from ``$OSI`` lat/lon through the mission's :class:`~auvguide.backseat.geodesy.LocalFrame`,
 depth from the compass (pressure sensor, else ``$OSI`` DFS), attitude from the compass (heading
 from ``$OSI`` if no compass has arrived), body velocities from the DVL, crab angles from those
-(paper definitions, :func:`auvguide.vehicles.crab.crab_angles_kernel`), and the ages (s) of the
+(paper definitions, :func:`auvguide.vehicles.crab.crab_angles_kernel`; 0 below 0.2 m/s surge, where
+they are undefined), and the ages (s) of the
 position and the attitude at ``tick``.
 """
 
@@ -104,10 +105,12 @@ class NavState:
         d = self.dvl
         if d is not None and None not in (d.vx_mps, d.vy_mps, d.vz_mps):
             u, v, w = d.vx_mps, d.vy_mps, d.vz_mps
-            if u > 0.05:
+            if u > 0.2:
                 from auvguide.vehicles.crab import crab_angles
 
                 alpha, beta = crab_angles(u, v, w, phi, theta)
+            else:  # undefined at rest (and meaningless while accelerating from it): taken as 0
+                alpha = beta = 0.0
         return NavSolution(
             x=x, y=y, z=float(z), lat=osi.lat_deg, lon=osi.lon_deg, phi=phi, theta=theta, psi=psi, U=U,
             u=u, v=v, w=w, alpha=alpha, beta=beta,
