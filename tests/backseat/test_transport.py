@@ -1,0 +1,99 @@
+"""Transport over real pyserial URLs: a pseudo-terminal (a real tty device), loop://, socket:// with
+reconnection after the peer drops the link, partial lines across reads."""
+
+from __future__ import annotations
+
+import os
+import socket
+import time
+
+from auvguide.backseat.iver import OSD, format_message, parse
+from auvguide.backseat.transport import Link
+
+
+def _read_until(link, n, tries=200):
+    out = []
+    for _ in range(tries):
+        out += link.read_lines()
+        if len(out) >= n:
+            return out
+        link.wait_readable(0.05)
+    return out
+
+
+def test_pseudo_terminal_device_partial_lines():
+    master, slave = os.openpty()
+    link = Link(os.ttyname(slave), baudrate=19200)
+    try:
+        assert link.poll()
+        os.write(master, b"$C82.8P-3.89R-2.63T20.3D3.2*78\r\n$OSD,C,G")
+        lines = _read_until(link, 1)
+        assert lines == [b"$C82.8P-3.89R-2.63T20.3D3.2*78"]
+        os.write(master, b",Y,S,D*3E\r\n")
+        assert parse(_read_until(link, 1)[0]) == OSD(("C", "G", "Y", "S", "D"))
+        assert link.write(format_message(OSD(("G",))))
+        got = b""
+        for _ in range(100):
+            got += os.read(master, 100)
+            if got.endswith(b"\r\n"):
+                break
+        assert got == format_message(OSD(("G",)))
+    finally:
+        link.close()
+        os.close(master)
+        os.close(slave)
+
+
+def test_loop_url_round_trip():
+    link = Link("loop://")
+    assert link.poll()
+    assert link.write(b"$OJW,3*")
+    assert link.read_lines() == []
+    assert link.write(b"4B\r\n")
+    assert link.read_lines() == [b"$OJW,3*4B"]
+
+
+def test_socket_reconnects_after_the_peer_drops():
+    srv = socket.socket()
+    srv.bind(("127.0.0.1", 0))
+    srv.listen(1)
+    port = srv.getsockname()[1]
+    link = Link(f"socket://127.0.0.1:{port}", reconnect_interval_s=0.05)
+    try:
+        assert link.poll()
+        conn, _ = srv.accept()
+        conn.sendall(b"$OSD,G*00\r\n$OSD,")  # a partial line, then the link dies
+        assert _read_until(link, 1) == [b"$OSD,G*00"]
+        conn.close()
+        for _ in range(100):
+            link.read_lines()
+            if not link.connected:
+                break
+            time.sleep(0.02)
+        assert not link.connected and link.stats.disconnects == 1
+        assert not link.write(b"$OSD,G*00\r\n")  # writes fail cleanly while down
+        for _ in range(100):
+            if link.poll():
+                break
+            time.sleep(0.02)
+        assert link.connected and link.stats.opens == 2
+        conn, _ = srv.accept()
+        conn.sendall(b"S*00\r\n$OJW,1*00\r\n")  # the old partial line is gone with the old link
+        assert _read_until(link, 2) == [b"S*00", b"$OJW,1*00"]
+        kinds = [k for k, _ in link.pop_events()]
+        assert kinds == ["link_open", "link_lost", "link_open"]
+        conn.close()
+    finally:
+        link.close()
+        srv.close()
+
+
+def test_unreachable_port_is_counted_not_raised():
+    s = socket.socket()
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()
+    link = Link(f"socket://127.0.0.1:{port}", reconnect_interval_s=10.0)
+    assert not link.poll() and link.stats.open_failures == 1
+    assert not link.poll() and link.stats.open_failures == 1  # next attempt only after the interval
+    assert link.read_lines() == []
