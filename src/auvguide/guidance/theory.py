@@ -356,7 +356,7 @@ def alos_exact_params():
 
 
 def rows_to_markdown(rows, columns=None, fmt="{:.1f}") -> str:
-    """A markdown table of :func:`settling_study` rows (NaN shown as 'not settled')."""
+    """A markdown table of :func:`settling_study` rows (NaN shown as '-': not settled or not applicable)."""
     if not rows:
         return ""
     columns = list(columns or rows[0].keys())
@@ -366,8 +366,10 @@ def rows_to_markdown(rows, columns=None, fmt="{:.1f}") -> str:
         for c in columns:
             v = r[c]
             if isinstance(v, float) and math.isnan(v):
-                cells.append("not settled")
-            elif c == "e0":
+                cells.append("-")
+            elif isinstance(v, float) and math.isinf(v):
+                cells.append("inf")
+            elif c in ("e0", "tol (m)", "k1 = k2"):
                 cells.append(f"{v:g}")
             else:
                 cells.append(fmt.format(v))
@@ -376,5 +378,55 @@ def rows_to_markdown(rows, columns=None, fmt="{:.1f}") -> str:
 
 
 def settling_table_markdown(**kwargs) -> str:
-    """The markdown table of docs/theory.md: ``rows_to_markdown(settling_study(**kwargs))``."""
+    """A markdown table of every column of :func:`settling_study` (``kwargs`` passed on)."""
     return rows_to_markdown(settling_study(**kwargs))
+
+
+def _tolerance_rows(e0=10.0, tols=(0.1, 0.01, 1e-3, 1e-4), U=2.0, alpha=0.05, beta=0.1, dt=0.1):
+    from auvguide.guidance.base import GuidanceState
+
+    _, f = _run_case("fxtlos", None, e0, "h", U=U, alpha=alpha, beta=beta, dt=dt, tol=0.1, crab="exact",
+                     state0=None, speed_mode="independent", duration=400.0)
+    _, a = _run_case("alos", alos_exact_params(), e0, "h", U=U, alpha=alpha, beta=beta, dt=dt, tol=0.1,
+                     crab=None, state0=GuidanceState(alpha_hat=alpha, beta_hat=beta), speed_mode="independent",
+                     duration=400.0)
+    rows = []
+    for tol in tols:
+        rows.append({"tol (m)": tol,
+                     "FxTLOS measured": settling_time(f["t"], f["y_e"], f["z_e"], tol=tol),
+                     "FxTLOS theory": plane_settling_time(e0, tol=tol, U=U),
+                     "ALOS exact-crab measured": settling_time(a["t"], a["y_e"], a["z_e"], tol=tol),
+                     "ALOS theory": alos_plane_settling_time(e0, tol=tol, U=U)})
+    rows.append({"tol (m)": 0.0, "FxTLOS measured": math.nan, "FxTLOS theory": plane_settling_time(e0, U=U),
+                 "ALOS exact-crab measured": math.nan, "ALOS theory": math.inf})
+    return rows
+
+
+def _gain_rows(e0=100.0, ks=(0.5, 1.0, 2.0, 10.0), U=2.0, alpha=0.05, beta=0.1, dt=0.1):
+    from auvguide.guidance.fxtlos import FxTLOSParams
+
+    rows = []
+    for k in ks:
+        T, _ = _run_case("fxtlos", FxTLOSParams(k1=k, k2=k), e0, "h", U=U, alpha=alpha, beta=beta, dt=dt, tol=0.1,
+                         crab="exact", state0=None, speed_mode="independent", duration=e0 / U + 600.0)
+        rows.append({"k1 = k2": k, "T_max (paper)": T_max(k, k, U_h_min=U), "radius within T_max (m)":
+                     radius_within_T_max(k=k, U=U), "measured from 100 m": T, "e0/U": e0 / U,
+                     "bound e0/U+1.21 mu Delta/(kU)": plane_settling_bound(e0, k=k, U=U)})
+    return rows
+
+
+def doc_tables() -> str:
+    """Every table of ``docs/theory.md``, regenerated (about 5 s): paste the output into the doc."""
+    cols1 = ["e0", "lower e0/U", "T_max (paper)", "fxtlos", "FxTLOS theory", "bound e0/U+1.21 mu Delta/(kU)",
+             "alos-exact", "ALOS theory", "alos", "afxtlos", "tvld-afxtlos"]
+    t1 = rows_to_markdown(settling_study(), cols1)
+    cols2 = ["e0", "T_max (paper)", "fxtlos", "alos-exact", "alos", "afxtlos", "tvld-afxtlos"]
+    t2 = rows_to_markdown(settling_study(plane="hv", speed_mode="amplitude"), cols2)
+    t3 = rows_to_markdown(_tolerance_rows(), fmt="{:.1f}").replace("| 0 |", "| 0 (exactly) |")
+    t4 = rows_to_markdown(_gain_rows())
+    return "\n\n".join([
+        "Table 1 (cross-track error only, independent speeds):", t1,
+        "Table 2 (both planes, amplitude speed mode):", t2,
+        "Table 3 (settling to a tolerance, e0 = 10 m, exact crab):", t3,
+        "Table 4 (gains, e0 = 100 m, FxTLOS exact crab):", t4,
+    ])
