@@ -1,0 +1,109 @@
+"""Wall time of an N-run Monte-Carlo sweep, on the local process pool and on a loopback Dask cluster.
+
+    python benchmarks/bench_sweep.py                       # 1,000 runs of paper/straight-v1 (afxtlos)
+    python benchmarks/bench_sweep.py --runs 200 --no-dask
+    python benchmarks/bench_sweep.py --task synthetic      # the engine's test task instead of run_case
+
+The sweep is N seeds of one law on one scenario (every run a full closed-loop REMUS 100 simulation
+with its own disturbance draws). Printed per executor: wall time, runs/s, and two overheads:
+
+* wall - N x per-run cost / workers, the per-run cost measured first by timing a few runs in this
+  process after a warm-up (numba cache load). Includes worker start-up (each pool process or Dask
+  worker loads the compiled kernels once), result writing, and any slowdown of the runs themselves
+  when the cores are shared with other work;
+* wall - (sum of the in-worker run times) / workers: the time the workers were not running a run
+  (start-up, scheduling, transfer). It does not grow when the machine is busy elsewhere.
+The Dask cluster is a ``distributed.LocalCluster`` on 127.0.0.1 (one single-threaded worker process
+per core), started and stopped here. Metrics of the two executors are compared run by run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from auvguide.sweep import DEFAULT_TASK, LocalExecutor, SweepSpec, load_results, run_sweep
+from auvguide.sweep.executors import available_cores
+from auvguide.sweep.spec import resolve_task
+from auvguide.sweep.testing import TASK as SYNTHETIC_TASK
+
+
+def per_run_cost(spec: SweepSpec, n: int) -> float:
+    fn = resolve_task(spec.task)
+    run = spec.runs()[0]
+    fn(spec.scenario, run.law, dict(run.params), 10**6)  # warm-up: numba cache load, imports
+    times = []
+    for seed in range(n):
+        t0 = time.perf_counter()
+        fn(spec.scenario, run.law, dict(run.params), 10**6 + 1 + seed)
+        times.append(time.perf_counter() - t0)
+    return statistics.fmean(times)
+
+
+def report(name: str, summary, n: int, cost: float, workers: int, out: Path) -> None:
+    df = load_results(out)
+    ideal = n * cost / workers
+    busy = df["wall_time_s"].sum() / workers
+    print(f"{name:<28} wall {summary.wall_time_s:7.2f} s   {n / summary.wall_time_s:6.1f} runs/s   "
+          f"overhead vs per-run cost {summary.wall_time_s - ideal:6.2f} s (ideal {ideal:.2f} s)   "
+          f"overhead vs in-worker run times {summary.wall_time_s - busy:6.2f} s "
+          f"(median in-worker run {df['wall_time_s'].median() * 1e3:.1f} ms)   {summary.failed} failed, chunk {summary.chunksize}")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--runs", type=int, default=1000)
+    ap.add_argument("--task", choices=("run_case", "synthetic"), default="run_case")
+    ap.add_argument("--scenario", default="paper/straight-v1")
+    ap.add_argument("--law", default="afxtlos")
+    ap.add_argument("--workers", type=int, default=available_cores())
+    ap.add_argument("--chunksize", type=int, default=None)
+    ap.add_argument("--cost-runs", type=int, default=20, help="runs timed in this process for the per-run cost")
+    ap.add_argument("--no-dask", action="store_true")
+    args = ap.parse_args(argv)
+
+    task = DEFAULT_TASK if args.task == "run_case" else SYNTHETIC_TASK
+    scenario = args.scenario if args.task == "run_case" else {"synthetic": {"steps": 400}}
+    spec = SweepSpec(scenario=scenario, laws=(args.law,), seeds=tuple(range(args.runs)), task=task)
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    print(f"sweep benchmark: {args.runs} runs of {task} on {args.scenario if args.task == 'run_case' else 'synthetic'} "
+          f"({args.law}), {args.workers} workers, {available_cores()} cores, load average {load:.2f}")
+    cost = per_run_cost(spec, args.cost_runs)
+    print(f"per-run cost (this process, mean of {args.cost_runs} after warm-up): {cost * 1e3:.1f} ms")
+
+    with tempfile.TemporaryDirectory(prefix="bench-sweep-") as tmp:
+        tmp = Path(tmp)
+        with LocalExecutor(args.workers, preload=[task.split(":")[0]]) as ex:
+            local = run_sweep(spec, tmp / "local", executor=ex, chunksize=args.chunksize)
+        report(f"local pool ({args.workers} procs)", local, args.runs, cost, args.workers, tmp / "local")
+
+        if not args.no_dask:
+            try:
+                from distributed import LocalCluster
+            except ImportError:
+                print("dask: distributed not installed, skipped")
+                return 0
+            from auvguide.sweep import DaskExecutor
+
+            t0 = time.perf_counter()
+            with LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                              dashboard_address=None) as cluster:
+                print(f"loopback Dask cluster started in {time.perf_counter() - t0:.2f} s ({cluster.scheduler_address})")
+                with DaskExecutor(cluster.scheduler_address) as ex:
+                    dask = run_sweep(spec, tmp / "dask", executor=ex, chunksize=args.chunksize)
+            report(f"dask loopback ({args.workers} workers)", dask, args.runs, cost, args.workers, tmp / "dask")
+            a = load_results(tmp / "local").sort_values("run_id").reset_index(drop=True)
+            b = load_results(tmp / "dask").sort_values("run_id").reset_index(drop=True)
+            cols = [c for c in a.columns if c.startswith("metric.")]
+            same = a[["run_id", *cols]].equals(b[["run_id", *cols]])
+            print(f"local and Dask metrics identical run by run: {same}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
