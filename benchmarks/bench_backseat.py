@@ -64,7 +64,7 @@ def mission_text(law: str, mode: str, n_legs: int, fsync: bool) -> str:
 
 
 def run_phase(tmp: Path, law: str, mode: str, sim_seconds: float, time_scale: float, fsync: bool) -> pd.DataFrame:
-    n_legs = int(math.ceil(sim_seconds * 1.5 / 65.0)) + 2
+    n_legs = 2 * int(math.ceil(sim_seconds * 2.0 / 65.0)) + 4  # generous: max_duration_s ends the run
     mfile = tmp / f"m_{time_scale:g}.toml"
     mfile.write_text(mission_text(law, mode, n_legs, fsync))
     port_file = tmp / f"port_{time_scale:g}"
@@ -86,7 +86,13 @@ def run_phase(tmp: Path, law: str, mode: str, sim_seconds: float, time_scale: fl
     finally:
         fs.terminate()
         fs.wait(timeout=20)
-    return pd.read_csv(log / "cycles.csv")
+    c = pd.read_csv(log / "cycles.csv")
+    import json
+
+    ev = [json.loads(l) for l in (log / "events.jsonl").read_text().splitlines() if l.strip()]
+    c.attrs["end"] = [e for e in ev if e["event"] == "end"][-1]
+    c.attrs["watchdog"] = [(e["reason"], round(e["t"], 1)) for e in ev if e["event"] == "watchdog"]
+    return c
 
 
 def report(name: str, c: pd.DataFrame, period_wall: float) -> None:
@@ -103,6 +109,8 @@ def report(name: str, c: pd.DataFrame, period_wall: float) -> None:
     print(f"  cycle-start interval    std {dev.std():.3f} ms  worst |dev| {np.abs(dev).max():.3f} ms  "
           f"(worst {np.abs(dev).max() / (period_wall * 1e3) * 100:.1f} % of the period)")
     print(f"  ticks missed/rebased    {int((dev > period_wall * 1e3).sum())} intervals longer than two periods")
+    end = c.attrs.get("end", {})
+    print(f"  run ended: {end.get('status')} ({end.get('reason')}); watchdog trips: {c.attrs.get('watchdog') or 'none'}")
 
 
 def fsync_cost(tmp: Path, n: int = 200) -> None:

@@ -111,3 +111,24 @@ def test_cut_link_trips_watchdog_within_limit_and_frontseat_takes_over(tmp_path,
     # the frontseat resumed its own mission when the last command's 5 s timeout ran out
     assert 0.0 < expired["t"] - cut["t"] <= 5.0 + 0.2
     assert "expired 1" in fs_out
+
+
+@pytest.mark.slow
+def test_latency_drops_dead_reckoning_drift_and_gps_jump(tmp_path, frontseat):
+    fs = frontseat("--lockstep", "--time-scale", "20", "--current", "0.1", "--faults",
+                   "latency=0.4,drop=0.05,dr_drift=0.05,dr_dir_deg=90,gps_jump=6,seed=5")
+    mission = write_mission(tmp_path / "m.toml", law="tvld-afxtlos", mode="oms")
+    res = run_backseat(fs.url, mission, tmp_path / "bs", "--lockstep", "--time-scale", "20")
+    assert res.returncode == 0, res.stdout + res.stderr
+    fs_out = fs.stop()
+    assert int(fs_out.split("dropped ")[1].split(",")[0]) > 0
+    ev = [json.loads(l) for l in (fs.log / "frontseat_events.jsonl").read_text().splitlines()]
+    fix = [e for e in ev if e["event"] == "gps_fix"][0]
+    # drift accumulated east at 0.05 m/s while submerged, removed at the first fix on the surface
+    assert fix["dr_error"][0] == pytest.approx(0.0, abs=1e-6) and fix["dr_error"][1] > 2.0
+    run = load_run(tmp_path / "bs")
+    c = run.cycles.dropna(subset=["y"])
+    step = np.hypot(np.diff(c["x"]), np.diff(c["y"]))
+    # the backseat saw the position jump (drift removed + degraded fix): far more than 0.2 s of motion
+    assert step.max() > 3.0
+    assert run.events_of("watchdog") == []
