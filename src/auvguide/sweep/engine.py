@@ -120,34 +120,28 @@ def run_sweep(
     store = ResultStore(out_dir)
     store.lock()
     own_executor = executor is None
+    executor = executor or LocalExecutor()  # cheap: its pool starts at the first submit
+    completed = False
     try:
         finished = _prepare(store, spec, resume)
         runs = spec.runs()
         store.write_manifest(manifest_for(spec.to_manifest(), len(runs)))
         todo: list[Item] = [(r.run_id, r.law, dict(r.params), r.seed) for r in runs if r.run_id not in finished]
-        skipped = len(runs) - len(todo)
-        if own_executor and todo:
-            executor = LocalExecutor()
-        workers = executor.workers if executor is not None else 1
-        size = chunksize or auto_chunksize(len(todo), workers)
-        progress.start(len(todo), skipped, executor.description if executor is not None else "none")
+        size = chunksize or auto_chunksize(len(todo), executor.workers)
+        progress.start(len(todo), len(runs) - len(todo), executor.description)
         counts = {"ok": 0, "failed": 0, "parts": 0}
         if todo:
             _drive(spec, executor, store, todo, size, flush_interval_s, flush_rows, progress, counts)
+        completed = True
         return SweepSummary(
-            out_dir=store.root, total=len(runs), skipped=skipped, ok=counts["ok"], failed=counts["failed"],
-            wall_time_s=time.perf_counter() - t0, executor=executor.description if executor else "none",
+            out_dir=store.root, total=len(runs), skipped=len(runs) - len(todo), ok=counts["ok"],
+            failed=counts["failed"], wall_time_s=time.perf_counter() - t0, executor=executor.description,
             chunksize=size, parts_written=counts["parts"],
         )
-    except BaseException:
-        if own_executor and executor is not None:
-            executor.close(cancel=True)
-            executor = None
-        raise
     finally:
         progress.close()
-        if own_executor and executor is not None:
-            executor.close()
+        if own_executor:
+            executor.close(cancel=not completed)
         store.unlock()
 
 

@@ -50,11 +50,13 @@ class Executor:
     def submit(self, fn: Callable, *args: Any):  # pragma: no cover - interface
         raise NotImplementedError
 
-    def wait(self, handles: Iterable, timeout: float | None):  # pragma: no cover - interface
-        raise NotImplementedError
+    # Every executor here hands out concurrent.futures.Future handles, so waiting is shared.
+    def wait(self, handles: Iterable, timeout: float | None):
+        done, not_done = cf.wait(list(handles), timeout=timeout, return_when=cf.FIRST_COMPLETED)
+        return set(done), set(not_done)
 
-    def result(self, handle):  # pragma: no cover - interface
-        raise NotImplementedError
+    def result(self, handle):
+        return handle.result()
 
     def close(self, cancel: bool = False) -> None:
         pass
@@ -104,13 +106,6 @@ class LocalExecutor(Executor):
             self._pool = self._new_pool()
             return self._pool.submit(fn, *args)
 
-    def wait(self, handles, timeout):
-        done, not_done = cf.wait(list(handles), timeout=timeout, return_when=cf.FIRST_COMPLETED)
-        return set(done), set(not_done)
-
-    def result(self, handle):
-        return handle.result()
-
     def close(self, cancel: bool = False) -> None:
         if self._pool is not None:
             self._pool.shutdown(wait=not cancel, cancel_futures=cancel)
@@ -131,11 +126,6 @@ class InlineExecutor(Executor):
             fut.set_exception(exc)
         return fut
 
-    def wait(self, handles, timeout):
-        return set(handles), set()
-
-    def result(self, handle):
-        return handle.result()
 
 
 class DaskExecutor(Executor):
@@ -177,10 +167,6 @@ class DaskExecutor(Executor):
 
         dask_future.add_done_callback(done)
         return bridge
-
-    def wait(self, handles, timeout):
-        done, not_done = cf.wait(list(handles), timeout=timeout, return_when=cf.FIRST_COMPLETED)
-        return set(done), set(not_done)
 
     def result(self, handle):
         try:

@@ -267,6 +267,7 @@ class SweepSpec:
             "random": {k: {"low": r.low, "high": r.high, "n": r.n, "log": r.log} for k, r in self.random.items()},
             "fixed": dict(self.fixed),
             "nan_ok": list(self.nan_ok),
+            **({} if isinstance(self.scenario, str) else {"scenario_table": dict(self.scenario)}),
         }
 
 
