@@ -16,12 +16,15 @@ def register(sub) -> None:
     p.add_argument("--seeds", type=int, default=1, help="number of disturbance seeds (default 1)")
     p.add_argument("--guidance", action="append", default=None, metavar="NAME", help="law to run in addition (repeatable)")
     p.add_argument("--only", action="store_true", help="run only the laws given with --guidance")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a scenario value for every run, e.g. --set current.vertical=none")
     p.add_argument("--out", required=True, help="output directory")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
+    from auvguide.cli.cmd_run import _parse_set
     from auvguide.scenarios.catalogue import load_scenario
     from auvguide.scenarios.reproduce import EXPERIMENTS, reproduce
 
@@ -36,6 +39,7 @@ def run(args) -> int:
         laws=laws,
         progress=not args.no_progress,
         command=command or f"auvguide reproduce {args.experiment} --seeds {args.seeds} --out {args.out}",
+        overrides=_parse_set(args.set),
     )
     print(f"wrote {args.out}/results.json, results.md, figures and traces ({doc['wall_time_s']:.1f} s)")
     for label, stats in doc["laws"].items():

@@ -49,9 +49,10 @@ class ALOSParams:
     Delta_v: float = 20.0
     """``Delta_v`` (m, > 0): vertical look-ahead distance in theta_d = pi_v + alpha_hat + atan(z_e/Delta_v)."""
     gamma_h: float = 0.002
-    """``gamma_h`` (rad/(m s), > 0): adaptation gain of beta_hat (horizontal crab angle), beta_hat update."""
+    """``gamma_h`` (rad/(m s), >= 0): adaptation gain of beta_hat (horizontal crab angle), beta_hat update
+    (0 freezes the estimate at its initial value)."""
     gamma_v: float = 0.002
-    """``gamma_v`` (rad/(m s), > 0): adaptation gain of alpha_hat (vertical crab angle), alpha_hat update."""
+    """``gamma_v`` (rad/(m s), >= 0): adaptation gain of alpha_hat (vertical crab angle), alpha_hat update."""
     M_theta: float = math.radians(20.0)
     """``M_theta`` (rad, > 0): projection bound of both estimates (MSS: 20 deg), eq. (AFxTLOS-projection)."""
     epsilon: float = 1e-3
@@ -61,8 +62,10 @@ class ALOSParams:
     """If True, MSS's projection (c = 1: the estimate freezes once |hat| > M_theta); else the paper's."""
 
     def __post_init__(self):
-        for name in ("Delta_h", "Delta_v", "gamma_h", "gamma_v", "M_theta", "epsilon"):
+        for name in ("Delta_h", "Delta_v", "M_theta", "epsilon"):
             object.__setattr__(self, name, require_positive(name, getattr(self, name)))
+        for name in ("gamma_h", "gamma_v"):
+            object.__setattr__(self, name, require_positive(name, getattr(self, name), allow_zero=True))
         if not isinstance(self.mss_projection, (bool, int)) or self.mss_projection not in (0, 1):
             raise ConfigError("mss_projection", f"must be a bool, got {self.mss_projection!r}")
         object.__setattr__(self, "mss_projection", bool(self.mss_projection))

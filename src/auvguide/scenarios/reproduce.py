@@ -181,6 +181,7 @@ def reproduce(
     laws: Sequence[str] | None = None,
     progress: bool = True,
     command: str = "",
+    overrides: dict | None = None,
     simulate_case: Callable | None = None,
 ) -> dict:
     """Run the study and write its files into ``out_dir``; return the results.json content."""
@@ -196,7 +197,8 @@ def reproduce(
     law_list = list(laws) if laws else list(scenario.laws)
     runs = study_runs(experiment, law_list)
     # Validate every case before anything is written (bad law names or gains fail here).
-    prepared = {r.label: prepare_case(scenario, r.law, dict(r.overrides)) for r in runs}
+    common = dict(overrides or {})
+    prepared = {r.label: prepare_case(scenario, r.law, {**common, **dict(r.overrides)}) for r in runs}
 
     out = Path(out_dir)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -240,6 +242,7 @@ def reproduce(
             "paper": PAPER_RESULTS.get(experiment, {}),
             "orderings": [{"claim": c, "holds": ok, "evidence": ev} for c, ok, ev in orderings(experiment, summary)],
             "wall_time_s": wall,
+            "overrides": common,
         }
         (tmp / "results.json").write_text(json.dumps(doc, indent=2, allow_nan=True) + "\n")
         (tmp / "results.md").write_text(results_markdown(experiment, scenario.id, seeds, summary, wall, command or f"auvguide reproduce {experiment} --seeds {seeds}"))
