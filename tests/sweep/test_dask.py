@@ -9,7 +9,6 @@ import shutil
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import pandas as pd
 import pytest
@@ -20,9 +19,6 @@ from auvguide.sweep import load_results
 from tests.sweep.conftest import write_scenario, write_spec
 
 distributed = pytest.importorskip("distributed")
-
-DASK = [sys.executable, "-m", "distributed.cli.dask_scheduler"]
-
 
 def _dask_cmd(kind: str) -> list[str]:
     exe = shutil.which("dask")
@@ -105,10 +101,9 @@ def test_dask_cluster_rows_equal_local_rows(tmp_path, dask_cluster, capsys):
     pd.testing.assert_frame_equal(a, b, check_exact=True)  # bit for bit, NaN where NaN
 
 
-def test_unreachable_scheduler_is_a_runtime_error(tmp_path, sweep_files):
+def test_unreachable_scheduler_is_a_runtime_error():
     import socket
 
-    _, spec_file = sweep_files
     with socket.socket() as s:  # a free port nobody listens on
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]

@@ -14,7 +14,7 @@ from auvguide.cli.main import main
 from auvguide.core.errors import AuvguideError, ConfigError
 from auvguide.sweep import InlineExecutor, LocalExecutor, ResultStore, load_results, load_spec, run_sweep
 from auvguide.sweep.testing import synthetic_case
-from tests.sweep.conftest import write_scenario
+from tests.sweep.conftest import write_scenario, write_spec
 
 GRID = """
     laws = ["alos", "afxtlos"]
@@ -65,8 +65,6 @@ def test_inline_sweep_writes_one_row_per_run_with_the_task_metrics(sweep_files, 
 def test_failures_are_recorded_not_fatal(tmp_path):
     write_scenario(tmp_path / "scenario.toml", synthetic='fail_above = { "guidance.k1" = 1.5 }\n'
                                                          'nan_above = { "guidance.mu" = 2.5 }\n')
-    from tests.sweep.conftest import write_spec
-
     spec = load_spec(write_spec(tmp_path / "spec.toml", """
         laws = ["afxtlos"]
         seeds = 2
@@ -91,10 +89,7 @@ def test_failures_are_recorded_not_fatal(tmp_path):
 
 def test_nan_ok_metric_is_not_a_failure(tmp_path):
     # steps = 1: no run settles, so t_complete_s is NaN (allowed by default) and completed = 0.
-    write_scenario(tmp_path / "scenario.toml")
     (tmp_path / "scenario.toml").write_text('[synthetic]\nsteps = 1\n')
-    from tests.sweep.conftest import write_spec
-
     body = 'laws = ["alos"]\nseeds = 4\n'
     spec = load_spec(write_spec(tmp_path / "spec.toml", body))
     run_sweep(spec, tmp_path / "a", executor=InlineExecutor())
@@ -109,8 +104,6 @@ def test_nan_ok_metric_is_not_a_failure(tmp_path):
 
 def test_a_run_that_kills_its_worker_is_recorded_and_the_rest_complete(tmp_path):
     write_scenario(tmp_path / "scenario.toml", synthetic='crash_above = { "guidance.k1" = 3 }\n')
-    from tests.sweep.conftest import write_spec
-
     spec = load_spec(write_spec(tmp_path / "spec.toml", """
         laws = ["alos"]
         seeds = 3
