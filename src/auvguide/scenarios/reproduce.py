@@ -13,16 +13,15 @@ from __future__ import annotations
 
 import json
 import math
-import shutil
-import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Sequence
+from typing import Sequence
 
 import numpy as np
 
 from auvguide.core.errors import ConfigError
+from auvguide.scenarios.output import staged_output
 from auvguide.scenarios.paper import PAPER_REDUCTIONS, PAPER_RESULTS
 
 EXPERIMENTS = {"straight": "paper/straight-v1", "curved": "paper/curved-v1"}
@@ -182,7 +181,6 @@ def reproduce(
     progress: bool = True,
     command: str = "",
     overrides: dict | None = None,
-    simulate_case: Callable | None = None,
 ) -> dict:
     """Run the study and write its files into ``out_dir``; return the results.json content."""
     from auvguide.plotting.figures import paper_figures, save_figures
@@ -200,10 +198,7 @@ def reproduce(
     common = dict(overrides or {})
     prepared = {r.label: prepare_case(scenario, r.law, {**common, **dict(r.overrides)}) for r in runs}
 
-    out = Path(out_dir)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
-    try:
+    with staged_output(out_dir) as tmp:
         (tmp / "traces").mkdir()
         per_run: dict[str, list[dict[str, float]]] = {r.label: [] for r in runs}
         first: dict = {}
@@ -216,7 +211,7 @@ def reproduce(
             bar = tqdm(total=total, desc=f"reproduce {experiment}", unit="run", leave=False)
         for seed in range(seeds):
             for r in runs:
-                result = simulate_prepared(prepared[r.label], seed) if simulate_case is None else simulate_case(prepared[r.label], seed)
+                result = simulate_prepared(prepared[r.label], seed)
                 metrics = case_metrics(prepared[r.label], result)
                 per_run[r.label].append(metrics)
                 result.save(tmp / "traces" / f"{r.label}_seed{seed}.parquet")
@@ -246,14 +241,4 @@ def reproduce(
         }
         (tmp / "results.json").write_text(json.dumps(doc, indent=2, allow_nan=True) + "\n")
         (tmp / "results.md").write_text(results_markdown(experiment, scenario.id, seeds, summary, wall, command or f"auvguide reproduce {experiment} --seeds {seeds}"))
-        out.mkdir(parents=True, exist_ok=True)
-        for item in tmp.iterdir():
-            dest = out / item.name
-            if dest.is_dir():
-                shutil.rmtree(dest)
-            elif dest.exists():
-                dest.unlink()
-            shutil.move(str(item), str(dest))
-        return doc
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
+    return doc

@@ -18,16 +18,14 @@ from __future__ import annotations
 import copy
 import json
 import math
-import shutil
-import tempfile
 from dataclasses import dataclass
-from pathlib import Path
 from types import MappingProxyType
 from typing import Any, Mapping
 
 import numpy as np
 
 from auvguide.core.errors import ConfigError
+from auvguide.scenarios.output import staged_output
 from auvguide.scenarios.schema import Scenario, law_params_from_table, parse_scenario
 
 _DEG = math.pi / 180.0
@@ -290,10 +288,7 @@ def run_to_directory(scenario, out_dir, *, law: str | None = None, seed: int = 0
     from auvguide.plotting.figures import paper_figures, save_figures
 
     case = prepare_case(scenario, law, overrides)
-    out = Path(out_dir)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
-    try:
+    with staged_output(out_dir) as tmp:
         result = simulate_prepared(case, seed)
         metrics = case_metrics(case, result)
         (tmp / "traces").mkdir()
@@ -310,14 +305,4 @@ def run_to_directory(scenario, out_dir, *, law: str | None = None, seed: int = 0
         }
         (tmp / "metrics.json").write_text(json.dumps(summary, indent=2, allow_nan=True) + "\n")
         save_figures(paper_figures({case.law_name: result}, case.waypoints, title=f"{case.scenario_id} {case.law_name}"), tmp, "run")
-        out.mkdir(parents=True, exist_ok=True)
-        for item in tmp.iterdir():
-            dest = out / item.name
-            if dest.is_dir():
-                shutil.rmtree(dest)
-            elif dest.exists():
-                dest.unlink()
-            shutil.move(str(item), str(dest))
-        return summary
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
+    return summary
