@@ -3,6 +3,7 @@
 import math
 
 import numpy as np
+import pytest
 
 from auvguide.metrics import compute_metrics
 
@@ -49,3 +50,17 @@ def test_a_run_stuck_past_its_waypoint_counts_to_the_miss():
     # without the waypoints, nothing is detected and the span runs to the end
     m0 = compute_metrics(ch, n_waypoints=3)
     assert math.isnan(m0["n_missed_waypoints"]) and m0["span_end_s"] == 5.0
+
+
+def test_crab_rmse_skips_low_speed_samples():
+    n = 100
+    t = np.arange(n) * 0.1
+    u = np.where(t < 2.0, 0.1, 2.0)
+    beta = np.where(t < 2.0, np.radians(120.0), np.radians(5.0))  # huge while at rest
+    ch = {"t": t, "k_active": np.zeros(n), "u": u, "beta": beta, "beta_hat": np.radians(4.0) * np.ones(n),
+          "alpha": np.zeros(n), "alpha_hat": np.radians(1.0) * np.ones(n)}
+    m = compute_metrics(ch, n_waypoints=2)
+    assert m["n_crab_samples"] == 80
+    assert m["rmse_beta_deg"] == pytest.approx(1.0) and m["rmse_alpha_deg"] == pytest.approx(1.0)
+    m0 = compute_metrics(ch, n_waypoints=2, crab_min_surge=0.0)
+    assert m0["n_crab_samples"] == 100 and m0["rmse_beta_deg"] > 50.0

@@ -81,7 +81,7 @@ TRACK_KEYS = (
     "settling_time_cross_track_s",
     "settling_time_vertical_track_s",
 )
-CRAB_KEYS = ("rmse_beta_deg", "rmse_alpha_deg")
+CRAB_KEYS = ("rmse_beta_deg", "rmse_alpha_deg", "n_crab_samples")
 EFFORT_KEYS = (
     "tv_psi_d_rad",
     "tv_theta_d_rad",
@@ -156,6 +156,7 @@ def compute_metrics(
     settling_threshold: float = 1.0,
     waypoints=None,
     acceptance_radius: float | None = None,
+    crab_min_surge: float = 1.0,
 ) -> dict[str, float]:
     """Metrics of one run as ``{key: float}`` with the keys of :data:`METRIC_KEYS`.
 
@@ -183,6 +184,12 @@ def compute_metrics(
     if isinstance(n_waypoints, bool) or not isinstance(n_waypoints, (int, np.integer)) or n_waypoints < 2:
         raise ConfigError("n_waypoints", f"must be an integer >= 2, got {n_waypoints!r}")
     thr = float(settling_threshold)
+    try:
+        crab_u = float(crab_min_surge)
+    except (TypeError, ValueError):
+        raise ConfigError("crab_min_surge", f"must be a number (m/s), got {crab_min_surge!r}") from None
+    if not (math.isfinite(crab_u) and crab_u >= 0.0):
+        raise ConfigError("crab_min_surge", f"must be finite and >= 0 (m/s), got {crab_min_surge!r}")
     if not (math.isfinite(thr) and thr > 0.0):
         raise ConfigError("settling_threshold", f"must be finite and > 0, got {settling_threshold!r}")
 
@@ -252,8 +259,15 @@ def compute_metrics(
     fill(lambda: track("y_e", "cross_track"))
     fill(lambda: track("z_e", "vertical_track"))
 
+    try:
+        keep = get("u") >= crab_u if crab_u > 0.0 else np.ones(idx.size, dtype=bool)
+    except _Missing:
+        keep = np.ones(idx.size, dtype=bool)
+    out["n_crab_samples"] = float(np.count_nonzero(keep))
+
     def crab(est, true):
-        out[f"rmse_{true}_deg"] = angle_rmse_deg(get(est), get(true))
+        if np.any(keep):
+            out[f"rmse_{true}_deg"] = angle_rmse_deg(get(est)[keep], get(true)[keep])
 
     fill(lambda: crab("beta_hat", "beta"))
     fill(lambda: crab("alpha_hat", "alpha"))

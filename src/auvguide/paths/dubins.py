@@ -593,17 +593,7 @@ class CurvedPathParams:
 def paper_curved_path(params: CurvedPathParams | None = None, **overrides) -> Dubins3DPath:
     """The 3-D Dubins path of the paper's curved scenario: (0, 0, 0, psi=0) -> (0, 0, depth, heading_change)."""
     p = _curved_params(params, overrides)
-    return dubins_3d(
-        (0.0, 0.0, 0.0, 0.0),
-        (0.0, 0.0, p.depth, p.heading_change),
-        p.radius,
-        gamma_max=p.gamma_max,
-        word=p.word,
-        words=p.words,
-        helix_on=p.helix_on,
-        helix_mode=p.helix_mode,
-        tie_rtol=p.tie_rtol,
-    )
+    return dubins_3d(*_paper_problem(p), **_shape_kwargs(p))
 
 
 def dubins_waypoints(
@@ -657,19 +647,18 @@ def paper_curved_waypoints(params: CurvedPathParams | None = None, **overrides) 
     consecutive waypoints are not farther apart than ``acceptance_radius``.
     """
     p = _curved_params(params, overrides)
-    return dubins_waypoints(
-        (0.0, 0.0, 0.0, 0.0),
-        (0.0, 0.0, p.depth, p.heading_change),
-        p.radius,
-        spacing=p.spacing,
-        acceptance_radius=p.acceptance_radius,
-        gamma_max=p.gamma_max,
-        word=p.word,
-        words=p.words,
-        helix_on=p.helix_on,
-        helix_mode=p.helix_mode,
-        tie_rtol=p.tie_rtol,
-    )
+    return dubins_waypoints(*_paper_problem(p), spacing=p.spacing, acceptance_radius=p.acceptance_radius, **_shape_kwargs(p))
+
+
+def _paper_problem(p: CurvedPathParams):
+    """``(start, goal, radius)`` of the paper's curved scenario."""
+    return (0.0, 0.0, 0.0, 0.0), (0.0, 0.0, p.depth, p.heading_change), p.radius
+
+
+def _shape_kwargs(p: CurvedPathParams) -> dict:
+    """The :func:`dubins_3d` keyword arguments held by ``p``."""
+    return dict(gamma_max=p.gamma_max, word=p.word, words=p.words, helix_on=p.helix_on,
+                helix_mode=p.helix_mode, tie_rtol=p.tie_rtol)
 
 
 def _curved_params(params, overrides) -> CurvedPathParams:

@@ -97,22 +97,30 @@ def fig_planes(runs: Mapping, waypoints, fig: Figure | None = None, title: str =
     return fig
 
 
-def fig_errors(runs: Mapping, fig: Figure | None = None, title: str = "") -> Figure:
-    """(c) cross-track y_e and vertical-track z_e errors against time."""
-    fig, axes = _new(fig, 2, 1, figsize=(8.0, 5.5), sharex=True)
+def _two_rows(runs: Mapping, fig, top: str, bottom: str, ylabels, title: str, *, transform=None, zero_line=False,
+              figsize=(8.0, 5.5)) -> Figure:
+    """Two stacked panels against time: channel ``top`` above ``bottom``, one line per run."""
+    fig, axes = _new(fig, 2, 1, figsize=figsize, sharex=True)
     for i, (label, r) in enumerate(runs.items()):
         st = style_for(label, i)
-        axes[0, 0].plot(r["t"], r["y_e"], lw=1.0, label=label, **st)
-        axes[1, 0].plot(r["t"], r["z_e"], lw=1.0, label=label, **st)
-    axes[0, 0].set_ylabel("cross-track $y_e$ (m)")
-    axes[1, 0].set_ylabel("vertical-track $z_e$ (m)")
-    axes[1, 0].set_xlabel("time (s)")
-    for ax in axes[:, 0]:
-        ax.axhline(0.0, color="k", lw=0.5)
+        for ax, name in ((axes[0, 0], top), (axes[1, 0], bottom)):
+            y = np.asarray(r[name], dtype=float)
+            ax.plot(r["t"], transform(name, y) if transform else y, lw=1.0, label=label, **st)
+    for ax, ylabel in zip(axes[:, 0], ylabels):
+        ax.set_ylabel(ylabel)
         ax.grid(alpha=0.3)
+        if zero_line:
+            ax.axhline(0.0, color="k", lw=0.5)
+    axes[1, 0].set_xlabel("time (s)")
     axes[0, 0].legend(fontsize=8)
-    axes[0, 0].set_title(title or "tracking errors")
+    axes[0, 0].set_title(title)
     return fig
+
+
+def fig_errors(runs: Mapping, fig: Figure | None = None, title: str = "") -> Figure:
+    """(c) cross-track y_e and vertical-track z_e errors against time."""
+    return _two_rows(runs, fig, "y_e", "z_e", ("cross-track $y_e$ (m)", "vertical-track $z_e$ (m)"),
+                     title or "tracking errors", zero_line=True)
 
 
 def fig_crab(runs: Mapping, fig: Figure | None = None, title: str = "") -> Figure:
@@ -120,11 +128,10 @@ def fig_crab(runs: Mapping, fig: Figure | None = None, title: str = "") -> Figur
     fig, axes = _new(fig, 2, 1, figsize=(8.0, 5.5), sharex=True)
     for i, (label, r) in enumerate(runs.items()):
         st = style_for(label, i)
-        axes[0, 0].plot(r["t"], np.degrees(r["beta_hat"]), lw=1.0, label=f"{label} $\\hat\\beta$", **st)
-        axes[1, 0].plot(r["t"], np.degrees(r["alpha_hat"]), lw=1.0, label=f"{label} $\\hat\\alpha$", **st)
         st_true = dict(st, linestyle="--", alpha=0.6)
-        axes[0, 0].plot(r["t"], np.degrees(r["beta"]), lw=0.8, label=f"{label} $\\beta$ (true)", **st_true)
-        axes[1, 0].plot(r["t"], np.degrees(r["alpha"]), lw=0.8, label=f"{label} $\\alpha$ (true)", **st_true)
+        for ax, est, true, sym in ((axes[0, 0], "beta_hat", "beta", "beta"), (axes[1, 0], "alpha_hat", "alpha", "alpha")):
+            ax.plot(r["t"], np.degrees(r[est]), lw=1.0, label=f"{label} $\\hat\\{sym}$", **st)
+            ax.plot(r["t"], np.degrees(r[true]), lw=0.8, label=f"{label} $\\{sym}$ (true)", **st_true)
     axes[0, 0].set_ylabel("horizontal crab $\\beta$ (deg)")
     axes[1, 0].set_ylabel("vertical crab $\\alpha$ (deg)")
     axes[1, 0].set_xlabel("time (s)")
@@ -135,38 +142,20 @@ def fig_crab(runs: Mapping, fig: Figure | None = None, title: str = "") -> Figur
     return fig
 
 
+def _command_deg(name: str, y: np.ndarray) -> np.ndarray:
+    return np.degrees(np.unwrap(y) if name == "psi_d" else y)
+
+
 def fig_commands(runs: Mapping, fig: Figure | None = None, title: str = "") -> Figure:
-    """(e) desired pitch theta_d and yaw psi_d from the guidance laws, degrees."""
-    fig, axes = _new(fig, 2, 1, figsize=(8.0, 5.5), sharex=True)
-    for i, (label, r) in enumerate(runs.items()):
-        st = style_for(label, i)
-        axes[0, 0].plot(r["t"], np.degrees(r["theta_d"]), lw=1.0, label=label, **st)
-        axes[1, 0].plot(r["t"], np.degrees(np.unwrap(np.asarray(r["psi_d"]))), lw=1.0, label=label, **st)
-    axes[0, 0].set_ylabel("pitch command $\\theta_d$ (deg)")
-    axes[1, 0].set_ylabel("yaw command $\\psi_d$ (deg, unwrapped)")
-    axes[1, 0].set_xlabel("time (s)")
-    for ax in axes[:, 0]:
-        ax.grid(alpha=0.3)
-    axes[0, 0].legend(fontsize=8)
-    axes[0, 0].set_title(title or "pitch and yaw commands")
-    return fig
+    """(e) desired pitch theta_d and yaw psi_d from the guidance laws, degrees (yaw unwrapped)."""
+    return _two_rows(runs, fig, "theta_d", "psi_d", ("pitch command $\\theta_d$ (deg)", "yaw command $\\psi_d$ (deg, unwrapped)"),
+                     title or "pitch and yaw commands", transform=_command_deg)
 
 
 def fig_lookahead(runs: Mapping, fig: Figure | None = None, title: str = "") -> Figure:
     """(f) horizontal and vertical look-ahead distances used by each law."""
-    fig, axes = _new(fig, 2, 1, figsize=(8.0, 5.0), sharex=True)
-    for i, (label, r) in enumerate(runs.items()):
-        st = style_for(label, i)
-        axes[0, 0].plot(r["t"], r["Delta_h"], lw=1.0, label=label, **st)
-        axes[1, 0].plot(r["t"], r["Delta_v"], lw=1.0, label=label, **st)
-    axes[0, 0].set_ylabel("$\\Delta_h$ (m)")
-    axes[1, 0].set_ylabel("$\\Delta_v$ (m)")
-    axes[1, 0].set_xlabel("time (s)")
-    for ax in axes[:, 0]:
-        ax.grid(alpha=0.3)
-    axes[0, 0].legend(fontsize=8)
-    axes[0, 0].set_title(title or "look-ahead distances")
-    return fig
+    return _two_rows(runs, fig, "Delta_h", "Delta_v", ("$\\Delta_h$ (m)", "$\\Delta_v$ (m)"),
+                     title or "look-ahead distances", figsize=(8.0, 5.0))
 
 
 def paper_figures(runs: Mapping, waypoints, title: str = "") -> dict[str, Figure]:
