@@ -3,6 +3,7 @@
     python benchmarks/bench_sweep.py                       # 1,000 runs of paper/straight-v1 (afxtlos)
     python benchmarks/bench_sweep.py --runs 200 --no-dask
     python benchmarks/bench_sweep.py --task synthetic      # the engine's test task instead of run_case
+    python benchmarks/bench_sweep.py --run-timeout 60      # with the per-run timeout machinery on
 
 The sweep is N seeds of one law on one scenario (every run a full closed-loop REMUS 100 simulation
 with its own disturbance draws). Printed per executor: wall time, runs/s, and two overheads:
@@ -15,6 +16,8 @@ with its own disturbance draws). Printed per executor: wall time, runs/s, and tw
   (start-up, scheduling, transfer). It does not grow when the machine is busy elsewhere.
 The Dask cluster is a ``distributed.LocalCluster`` on 127.0.0.1 (one single-threaded worker process
 per core), started and stopped here. Metrics of the two executors are compared run by run.
+``--run-timeout S`` turns the per-run timeout on (no run should reach it): on the local pool the
+sweep process then polls the pool's progress slots, on Dask each run goes through a watchdog thread.
 """
 
 from __future__ import annotations
@@ -64,15 +67,18 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=available_cores())
     ap.add_argument("--chunksize", type=int, default=None)
     ap.add_argument("--cost-runs", type=int, default=20, help="runs timed in this process for the per-run cost")
+    ap.add_argument("--run-timeout", type=float, default=None, metavar="S", help="per-run timeout (s)")
     ap.add_argument("--no-dask", action="store_true")
     args = ap.parse_args(argv)
 
     task = DEFAULT_TASK if args.task == "run_case" else SYNTHETIC_TASK
     scenario = args.scenario if args.task == "run_case" else {"synthetic": {"steps": 400}}
-    spec = SweepSpec(scenario=scenario, laws=(args.law,), seeds=tuple(range(args.runs)), task=task)
+    spec = SweepSpec(scenario=scenario, laws=(args.law,), seeds=tuple(range(args.runs)), task=task,
+                     run_timeout_s=args.run_timeout)
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     print(f"sweep benchmark: {args.runs} runs of {task} on {args.scenario if args.task == 'run_case' else 'synthetic'} "
-          f"({args.law}), {args.workers} workers, {available_cores()} cores, load average {load:.2f}")
+          f"({args.law}), {args.workers} workers, {available_cores()} cores, load average {load:.2f}, "
+          f"run timeout {args.run_timeout if args.run_timeout is not None else 'none'}")
     cost = per_run_cost(spec, args.cost_runs)
     print(f"per-run cost (this process, mean of {args.cost_runs} after warm-up): {cost * 1e3:.1f} ms")
 

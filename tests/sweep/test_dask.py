@@ -1,11 +1,13 @@
 """The same sweep on a real Dask cluster (a `dask scheduler` and two `dask worker` processes on
-127.0.0.1) and on the local pool gives the same rows."""
+127.0.0.1) and on the local pool gives the same rows; run timeouts on the cluster. The cluster is
+started once for the module."""
 
 from __future__ import annotations
 
 import json
 import os
 import shutil
+import socket
 import subprocess
 import sys
 import time
@@ -40,9 +42,10 @@ def _stop(procs: list[subprocess.Popen]) -> None:
             p.wait()
 
 
-@pytest.fixture
-def dask_cluster(tmp_path):
-    """(address, worker count) of a scheduler + 2 single-threaded workers, stopped afterwards."""
+@pytest.fixture(scope="module")
+def dask_cluster(tmp_path_factory):
+    """Address of a scheduler + 2 single-threaded workers (task modules imported), stopped afterwards."""
+    tmp_path = tmp_path_factory.mktemp("dask")
     sched_file = tmp_path / "scheduler.json"
     logs = tmp_path / "dask-logs"
     logs.mkdir()
@@ -68,6 +71,10 @@ def dask_cluster(tmp_path):
         with distributed.Client(address, timeout=30) as client:
             client.wait_for_workers(2, timeout=60)
             assert len(client.scheduler_info()["workers"]) == 2
+            # Import the task in every worker now, so that no test's timing includes it.
+            import importlib
+
+            client.run(importlib.import_module, "auvguide.sweep.testing")
         yield address
     finally:
         _stop(procs)
@@ -111,3 +118,63 @@ def test_unreachable_scheduler_is_a_runtime_error():
 
     with pytest.raises(AuvguideError, match="cannot connect to the Dask scheduler"):
         DaskExecutor(f"tcp://127.0.0.1:{port}", connect_timeout_s=2)
+
+
+def _dask_workers(address: str) -> set[str]:
+    """host:pid of each worker process of the cluster."""
+    with distributed.Client(address, timeout=30) as client:
+        return {f"{host}:{pid}" for host, pid in client.run(lambda: (socket.gethostname(), os.getpid())).values()}
+
+
+def test_dask_run_timeout_records_the_hung_runs(tmp_path, dask_cluster, capsys):
+    # A watchdog thread in the worker gives a hung run up; the thread stays (sleeping) in that worker.
+    write_scenario(tmp_path / "scenario.toml", synthetic='hang_above = { "guidance.k1" = 3 }\n')
+    spec = write_spec(tmp_path / "spec.toml", """
+        laws = ["alos"]
+        seeds = 3
+        [sweep.grid]
+        "guidance.k1" = [1, 2, 4]
+        """)
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "out"), "--scheduler", dask_cluster,
+                 "--run-timeout", "1", "--chunksize", "2", "--no-progress"]) == 0
+    captured = capsys.readouterr()
+    assert captured.out.startswith("9 runs: 6 ok, 3 failed, 0 skipped (already done), 3 timed out;")
+    assert "abandoned threads" in captured.err
+    df = load_results(tmp_path / "out", all_rows=True)
+    assert len(df) == 9 and df["run_id"].is_unique
+    hung = df[df["param.guidance.k1"] == 4.0]
+    assert (hung["status"] == "failed").all() and (hung["error"] == "timeout after 1 s").all()
+    assert (hung["wall_time_s"] >= 0.99).all()
+    assert set(hung["worker"]) <= _dask_workers(dask_cluster)  # recorded by the worker that ran it
+    ok = df[df["param.guidance.k1"] < 4.0]
+    assert (ok["status"] == "ok").all() and ok["metric.rmse_cross_track_m"].notna().all()
+    local = tmp_path / "local"  # the same rows as the local pool, where the hung process is killed
+    assert main(["sweep", str(spec), "--out", str(local), "--workers", "2", "--run-timeout", "1",
+                 "--no-progress"]) == 0
+    drop = ["wall_time_s", "worker"]
+    a = df.drop(columns=drop).sort_values("run_id").reset_index(drop=True)
+    b = load_results(local).drop(columns=drop).sort_values("run_id").reset_index(drop=True)
+    pd.testing.assert_frame_equal(a, b, check_exact=True)
+
+
+def test_dask_call_that_never_returns_is_given_up(tmp_path, dask_cluster):
+    # A run stuck in C with the GIL held (5 s) freezes its whole worker process, watchdog included:
+    # only the engine's backstop (call_grace_s + S x runs in flight) can give the call up. The sweep
+    # returns without waiting for it. (Other calls queued on that worker would be given up too.)
+    from auvguide.sweep import DaskExecutor, load_spec, run_sweep
+
+    write_scenario(tmp_path / "scenario.toml", synthetic='gil_hang_above = { "guidance.k1" = 3 }\nhang_s = 5\n')
+    spec = load_spec(write_spec(tmp_path / "spec.toml", """
+        laws = ["alos"]
+        seeds = [0]
+        run_timeout_s = 0.5
+        [sweep.grid]
+        "guidance.k1" = [4]
+        """))
+    with DaskExecutor(dask_cluster, call_grace_s=1.0) as ex:
+        summary = run_sweep(spec, tmp_path / "out", executor=ex)
+    assert (summary.ok, summary.failed, summary.timed_out) == (0, 1, 1)
+    (row,) = load_results(tmp_path / "out").itertuples()
+    assert row.status == "failed" and row.error.startswith("timeout: no result within ")
+    assert "did not return; worker tcp://127.0.0.1:" in row.error  # the stuck worker's address
+    assert 1.5 <= row.wall_time_s < 5.0  # given up after grace + S, before the run's 5 s hang ended

@@ -9,7 +9,8 @@ import pytest
 from auvguide.cli.main import main
 from auvguide.core.errors import ConfigError
 from auvguide.sweep import InlineExecutor, load_results, load_spec, run_sweep, sweep_report
-from auvguide.sweep.report import higher_is_better, markdown_table
+from auvguide.metrics import METRIC_KEYS
+from auvguide.sweep.report import figure_metrics, higher_is_better, markdown_table
 from tests.sweep.conftest import write_scenario, write_spec
 
 PNG = b"\x89PNG\r\n\x1a\n"
@@ -91,8 +92,19 @@ def test_report_tables_and_figures(grid_sweep):
     assert md[0].startswith("| law | metric | goal | mean |") and len(md) == 2 + len(csv)
     failures = pd.read_csv(rep.out_dir / "failures.csv")
     assert len(failures) == rep.n_failed and failures["error"].str.contains("synthetic failure").all()
+    # Figures: the default metrics only (t_complete_s is a time of an event: tables only), embedded.
+    assert rep.figure_metrics == ("rmse_cross_track_m", "rmse_vertical_track_m", "rmse_beta_deg", "rmse_alpha_deg")
+    pngs = sorted(p.name for p in rep.files if p.suffix == ".png")
+    assert pngs == sorted(f"{kind}_{m}.png" for m in rep.figure_metrics for kind in ("box", "heatmap"))
+    assert "t_complete_s" in set(rep.summary_by_law["metric"])  # still in the tables
     report_md = (rep.out_dir / "report.md").read_text()
-    assert "![heatmap_rmse_cross_track_m](heatmap_rmse_cross_track_m.png)" in report_md
+    figures = report_md.split("## Figures", 1)[1]
+    for m in rep.figure_metrics:
+        assert f"![{m}: box plot per law](box_{m}.png)" in figures
+        assert f"![{m}: mean per grid cell, one panel per law](heatmap_{m}.png)" in figures
+        assert f"| `{m}` | [box_{m}.png](box_{m}.png) | [heatmap_{m}.png](heatmap_{m}.png) |" in figures
+    assert figures.count("![") == 8
+    assert "In the tables only: `t_complete_s`." in figures
 
 
 def test_random_parameters_are_binned_and_get_no_heatmap(tmp_path):
@@ -113,6 +125,56 @@ def test_random_parameters_are_binned_and_get_no_heatmap(tmp_path):
                                & (rep.summary_by_param["metric"] == "rmse_cross_track_m")]
     assert len(sel) == 5 and sel["n"].sum() == 60  # five quantile bins hold every run
     assert "failures.csv" not in {p.name for p in rep.files}
+
+
+def test_default_figures_leave_out_the_bookkeeping_keys():
+    available = [*METRIC_KEYS, "diverged"]  # run_case's keys
+    chosen = figure_metrics([m for m in available if m != "completed"])
+    assert chosen == [
+        "rmse_cross_track_m", "rmse_vertical_track_m", "mae_cross_track_m", "mae_vertical_track_m",
+        "max_cross_track_m", "max_vertical_track_m", "rmse_beta_deg", "rmse_alpha_deg",
+        "settling_time_cross_track_s", "settling_time_vertical_track_s", "n_missed_waypoints",
+        "tv_delta_r_rad", "tv_delta_s_rad", "tv_psi_d_rad", "tv_theta_d_rad",
+        "rms_delta_r_rad", "rms_delta_s_rad", "rms_rate_psi_d_rad_s", "rms_rate_theta_d_rad_s", "rms_theta_d_rad",
+    ]
+    left_out = set(available) - set(chosen)
+    assert left_out == {"completed", "t_complete_s", "t_end_s", "t_first_miss_s", "accepted_all", "span_start_s",
+                        "span_end_s", "n_samples", "n_crab_samples", "diverged"}
+    assert figure_metrics(["b_x", "a_y"]) == []  # another task's metrics: choose with metrics=...
+
+
+def test_metrics_choice_names_and_globs():
+    available = ["rmse_cross_track_m", "rmse_vertical_track_m", "rmse_beta_deg", "t_complete_s", "tv_psi_d_rad"]
+    assert figure_metrics(available, "tv_psi_d_rad, rmse_*_track_m,t_complete_s") == [
+        "tv_psi_d_rad", "rmse_cross_track_m", "rmse_vertical_track_m", "t_complete_s"]  # in the order given
+    assert figure_metrics(available, ["rmse_*", "rmse_beta_deg"]) == [
+        "rmse_beta_deg", "rmse_cross_track_m", "rmse_vertical_track_m"]  # each once
+    assert figure_metrics(available, "all") == sorted(available) and figure_metrics(available, "none") == []
+    for bad in ("rmse_nope", "rmse_*,", "", "completed", []):
+        with pytest.raises(ConfigError) as info:
+            figure_metrics(available, bad)
+        assert info.value.field == "metrics"
+
+
+def test_metrics_option_chooses_the_figures(grid_sweep, capsys):
+    assert main(["sweep-report", str(grid_sweep), "--out", str(grid_sweep / "cli"), "--metrics",
+                 "rmse_beta_deg,t_complete_s"]) == 0
+    out = grid_sweep / "cli"
+    assert sorted(p.name for p in out.glob("*.png")) == [
+        "box_rmse_beta_deg.png", "box_t_complete_s.png", "heatmap_rmse_beta_deg.png", "heatmap_t_complete_s.png"]
+    report_md = (out / "report.md").read_text()
+    assert "4 figures of 2 metrics (chosen with `--metrics`)" in report_md
+    assert "In the tables only: `rmse_alpha_deg`, `rmse_cross_track_m`, `rmse_vertical_track_m`." in report_md
+    assert report_md.index("### rmse_beta_deg") < report_md.index("### t_complete_s")
+    none = sweep_report(grid_sweep, grid_sweep / "plain", metrics="none")
+    assert none.figure_metrics == () and not list((grid_sweep / "plain").glob("*.png"))
+    assert "(no figures)" in (grid_sweep / "plain" / "report.md").read_text()
+    assert len(none.summary_by_law) == 2 * 5  # the tables keep every metric
+    with pytest.raises(ConfigError) as info:
+        sweep_report(grid_sweep, grid_sweep / "bad", metrics="rmse_nope")
+    assert info.value.field == "metrics" and not (grid_sweep / "bad").exists()
+    assert main(["sweep-report", str(grid_sweep), "--out", str(grid_sweep / "cli2"), "--metrics", "tv_*"]) == 2
+    assert "metrics: 'tv_*' matches no metric of this sweep; available: " in capsys.readouterr().err
 
 
 def test_metric_direction_and_markdown():

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import pandas as pd
 import pytest
 
 from auvguide.cli.main import main
@@ -41,7 +42,18 @@ def test_straight_scenario_sweep_on_the_local_pool(tmp_path, capsys):
     assert other["metric.rmse_cross_track_m"] != row["metric.rmse_cross_track_m"]
 
     assert main(["sweep-report", str(tmp_path / "out")]) == 0
-    assert (tmp_path / "out" / "report" / "best.csv").stat().st_size > 0
+    report = tmp_path / "out" / "report"
+    assert (report / "best.csv").stat().st_size > 0
+    # Figures for the metrics that matter, not for run_case's bookkeeping keys; every key in the tables.
+    boxes = {p.name[len("box_"):-len(".png")] for p in report.glob("box_*.png")}
+    assert {"rmse_cross_track_m", "max_vertical_track_m", "rmse_beta_deg", "settling_time_cross_track_s",
+            "n_missed_waypoints", "tv_psi_d_rad", "rms_delta_s_rad"} <= boxes
+    assert not boxes & {"span_start_s", "span_end_s", "n_samples", "t_end_s", "diverged", "t_complete_s",
+                        "accepted_all", "n_crab_samples"}
+    tables = set(pd.read_csv(report / "summary_by_law.csv")["metric"])
+    assert set(direct) - {"completed"} == tables
+    report_md = (report / "report.md").read_text()
+    assert all(f"![{m}: box plot per law](box_{m}.png)" in report_md for m in boxes)
 
 
 def test_default_task_checks_law_names(tmp_path, capsys):

@@ -110,6 +110,10 @@ def test_no_parameters_is_one_set():
         ('laws = ["alos"]\n[sweep.grid]\n"guidance.k1" = [1]\n[sweep.fixed]\n"guidance.k1" = 2\n',
          'sweep.fixed["guidance.k1"]'),
         ('laws = ["alos"]\nnan_ok = "t_complete_s"\n', "sweep.nan_ok"),
+        ('laws = ["alos"]\nrun_timeout_s = 0\n', "sweep.run_timeout_s"),
+        ('laws = ["alos"]\nrun_timeout_s = -5\n', "sweep.run_timeout_s"),
+        ('laws = ["alos"]\nrun_timeout_s = "1 h"\n', "sweep.run_timeout_s"),
+        ('laws = ["alos"]\nrun_timeout_s = inf\n', "sweep.run_timeout_s"),
     ],
 )
 def test_validation_names_the_field(sweep_files, body, field):

@@ -17,6 +17,7 @@ scenario = "paper/straight-v1"      # catalogue id, or a path to a scenario .tom
 laws = ["afxtlos"]
 seeds = 10                          # seeds 0..9 (or a list: [1, 2, 3])
 # task = "auvguide.scenarios.runner:run_case"   # default; "module:function" with the run_case signature
+# run_timeout_s = 600               # a run still going after this is recorded as failed (or --run-timeout)
 
 [sweep.grid]
 "guidance.k1" = [0.5, 1, 2]
@@ -40,6 +41,10 @@ def register(sub) -> None:
     p.add_argument("spec", nargs="?", help="sweep spec (TOML with a [sweep] table)")
     p.add_argument("--out", metavar="DIR", help="results directory (created)")
     p.add_argument("--resume", action="store_true", help="continue the sweep in DIR: skip the run ids it holds")
+    p.add_argument("--retry-failed", action="store_true",
+                   help="with --resume: run again the runs whose stored row is failed (the newest row counts)")
+    p.add_argument("--run-timeout", type=float, metavar="S",
+                   help="record a run still going after S seconds as failed (overrides the spec's run_timeout_s)")
     p.add_argument("--scheduler", metavar="ADDR", help="run on this Dask scheduler (tcp://HOST:PORT)")
     p.add_argument("--workers", type=int, metavar="N",
                    help="local worker processes (default: every core; 0 = run in this process)")
@@ -61,6 +66,10 @@ def register(sub) -> None:
     r.add_argument("--out", metavar="REPORT_DIR", help="where to write the report (default DIR/report)")
     r.add_argument("--include-incomplete", action="store_true",
                    help="count runs that did not complete the path in the statistics (default: only in the counts)")
+    r.add_argument("--metrics", metavar="LIST",
+                   help="metrics to plot, comma-separated names or globs ('rmse_*,tv_psi_d_rad'), 'all' or 'none' "
+                        "(default: tracking errors, crab-angle RMSE, settling times, missed waypoints, control "
+                        "effort); the tables always hold every metric")
     r.set_defaults(func=run_report)
 
 
@@ -109,6 +118,12 @@ def run(args) -> int:
         raise ConfigError("spec", "missing: auvguide sweep SPEC --out DIR (see --example)")
     spec = load_spec(args.spec)
     runs = spec.runs()
+    if args.retry_failed and not args.resume:
+        raise ConfigError("retry-failed", "needs --resume (it re-runs the failed runs of an existing sweep)")
+    if args.run_timeout is not None:
+        from auvguide.sweep.spec import check_timeout
+
+        check_timeout("run-timeout", args.run_timeout)
     if args.dry_run:
         n_sets = len(spec.parameter_sets())
         print(f"{len(runs)} runs = {len(spec.laws)} laws x {n_sets} parameter sets x {len(spec.seeds)} seeds")
@@ -123,8 +138,9 @@ def run(args) -> int:
     previous = signal.signal(signal.SIGTERM, _raise_interrupt)
     try:
         with make_executor(args.scheduler, args.workers, spec.task) as executor:
-            summary = run_sweep(spec, args.out, executor=executor, resume=args.resume, chunksize=args.chunksize,
-                                flush_interval_s=args.flush_interval,
+            summary = run_sweep(spec, args.out, executor=executor, resume=args.resume,
+                                retry_failed=args.retry_failed, run_timeout_s=args.run_timeout,
+                                chunksize=args.chunksize, flush_interval_s=args.flush_interval,
                                 progress=_TqdmProgress(enabled=not args.no_progress))
     except KeyboardInterrupt:
         print(f"auvguide: sweep interrupted; finished runs are in {args.out}/runs, "
@@ -132,15 +148,21 @@ def run(args) -> int:
         return 130
     finally:
         signal.signal(signal.SIGTERM, previous)
+    extra = "".join([f", {summary.retried} failed runs re-run" if args.retry_failed else "",
+                     f", {summary.timed_out} timed out" if summary.timed_out else ""])
     print(f"{summary.total} runs: {summary.ok} ok, {summary.failed} failed, {summary.skipped} skipped "
-          f"(already done); {summary.wall_time_s:.1f} s on {summary.executor}; results in {summary.out_dir}/runs")
+          f"(already done){extra}; {summary.wall_time_s:.1f} s on {summary.executor}; results in {summary.out_dir}/runs")
+    if summary.timed_out and args.scheduler:
+        print(f"auvguide: {summary.timed_out} runs timed out on the Dask cluster; they may still be running in "
+              "abandoned threads of the workers named in the `worker` column (restart those workers to stop "
+              "them)", file=sys.stderr)
     return 0
 
 
 def run_report(args) -> int:
     from auvguide.sweep import sweep_report
 
-    report = sweep_report(args.dir, args.out, include_incomplete=args.include_incomplete)
+    report = sweep_report(args.dir, args.out, include_incomplete=args.include_incomplete, metrics=args.metrics)
     print(f"report of {report.n_runs} runs ({report.n_failed} failed, {report.n_counted} in the statistics) "
           f"in {report.out_dir}:")
     for path in report.files:

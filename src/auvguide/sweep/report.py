@@ -17,27 +17,48 @@ Written to ``DIR/report`` (or another directory):
 * ``box_<metric>.png`` - a box per law;
 * ``heatmap_<metric>.png`` - when exactly two parameters vary on a grid: the mean metric per cell,
   one panel per law;
-* ``report.md`` - all the tables, linking the figures.
+* ``report.md`` - all the tables, then the list of figures and the figures themselves (Markdown
+  images, shown by any Markdown viewer opened on the report directory).
+
+The tables hold every metric. The figures are drawn only for the metrics chosen with ``metrics``
+(names or globs, in that order, ``"all"`` or ``"none"``); by default those of
+:data:`DEFAULT_FIGURE_METRICS` (tracking errors, crab-angle RMSE, settling times, missed waypoints,
+control effort), not the bookkeeping keys (``span_start_s``, ``n_samples``, ``t_end_s``,
+``diverged``, ...).
 
 Matplotlib is imported here lazily (``matplotlib.figure.Figure``, no pyplot, no backend switch).
 """
 
 from __future__ import annotations
 
+import fnmatch
 import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Sequence
 
 import numpy as np
 import pandas as pd
 
+from auvguide.core.errors import ConfigError
 from auvguide.sweep.store import METRIC_PREFIX, PARAM_PREFIX, load_results
 
 PERCENTILES = (5, 25, 50, 75, 95)
 MAX_DISTINCT = 12  # more distinct values than this: a continuous (random) parameter, binned
 N_BINS = 5
 COMPLETED = METRIC_PREFIX + "completed"
+
+#: Metrics plotted by default (globs over metric names, in figure order): what a reader compares
+#: between laws. The other metrics of ``run_case`` are bookkeeping or times of events (completion,
+#: span, sample counts, divergence) and appear in the tables only.
+DEFAULT_FIGURE_METRICS = (
+    "rmse_*_track_m", "mae_*_track_m", "max_*_track_m",   # tracking errors
+    "rmse_beta_deg", "rmse_alpha_deg",                      # crab-angle estimation
+    "settling_time_*",                                      # settling of the track errors
+    "n_missed_waypoints",
+    "tv_*", "rms_*",                                        # control effort
+)
 
 
 @dataclass(frozen=True)
@@ -54,6 +75,7 @@ class SweepReport:
     summary_by_param: pd.DataFrame
     best: pd.DataFrame
     heatmap_params: tuple[str, ...] = field(default=())
+    figure_metrics: tuple[str, ...] = field(default=())  # metric names with figures, in order
 
 
 def higher_is_better(metric: str) -> bool:
@@ -147,6 +169,38 @@ def _heatmap_params(df: pd.DataFrame, varied: list[str]) -> tuple[str, ...]:
     return tuple(varied)
 
 
+def figure_metrics(available: Sequence[str], metrics: str | Sequence[str] | None = None) -> list[str]:
+    """The metric names (of ``available``) to plot, in order (see the module docstring).
+
+    ``metrics`` is None (the defaults), ``"all"``, ``"none"``, or names / globs given as a list or
+    one comma-separated string. A name or glob that matches no available metric raises
+    :class:`ConfigError` naming ``metrics``.
+    """
+    names = list(available)
+    if metrics is None:
+        patterns, strict = list(DEFAULT_FIGURE_METRICS), False
+    else:
+        if isinstance(metrics, str):
+            patterns = [m.strip() for m in metrics.split(",")]
+        else:
+            patterns = [str(m).strip() for m in metrics]
+        if not patterns or any(not m for m in patterns):
+            raise ConfigError("metrics", f"must be metric names or globs separated by commas, 'all' or 'none', "
+                                         f"got {metrics!r}")
+        if patterns == ["none"]:
+            return []
+        if patterns == ["all"]:
+            patterns = ["*"]
+        strict = True
+    chosen: list[str] = []
+    for pattern in patterns:
+        hits = [n for n in names if fnmatch.fnmatchcase(n, pattern)]
+        if not hits and strict:
+            raise ConfigError("metrics", f"{pattern!r} matches no metric of this sweep; available: {', '.join(names)}")
+        chosen.extend(h for h in sorted(hits) if h not in chosen)
+    return chosen
+
+
 def _safe(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "_", name)
 
@@ -194,14 +248,18 @@ def _heatmap(runs: pd.DataFrame, metric: str, laws: list[str], pair: tuple[str, 
 
 
 def sweep_report(sweep_dir: str | Path, out_dir: str | Path | None = None, *,
-                 include_incomplete: bool = False) -> SweepReport:
-    """Write the report of ``sweep_dir`` (see the module docstring) and return what was written."""
+                 include_incomplete: bool = False, metrics: str | Sequence[str] | None = None) -> SweepReport:
+    """Write the report of ``sweep_dir`` (see the module docstring) and return what was written.
+
+    ``metrics`` chooses the metrics with figures (:func:`figure_metrics`); the tables hold them all.
+    """
     df = load_results(sweep_dir)
-    out = Path(out_dir) if out_dir is not None else Path(sweep_dir) / "report"
-    out.mkdir(parents=True, exist_ok=True)
     params = [c for c in df.columns if c.startswith(PARAM_PREFIX)]
     has_completed = COMPLETED in df.columns
-    metrics = [c for c in df.columns if c.startswith(METRIC_PREFIX) and c != COMPLETED]
+    metric_cols = [c for c in df.columns if c.startswith(METRIC_PREFIX) and c != COMPLETED]
+    plotted = [METRIC_PREFIX + m for m in figure_metrics([_short(m) for m in metric_cols], metrics)]
+    out = Path(out_dir) if out_dir is not None else Path(sweep_dir) / "report"
+    out.mkdir(parents=True, exist_ok=True)
     varied = [p for p in params if df[p].nunique(dropna=True) > 1]
     laws = sorted(df["law"].unique())
     ok = df["status"] == "ok"
@@ -229,7 +287,7 @@ def sweep_report(sweep_dir: str | Path, out_dir: str | Path | None = None, *,
     md_counts = write("runs_by_law", counts)
 
     by_law = pd.DataFrame([{"law": law, "metric": _short(m), **_stats(counted.loc[counted["law"] == law, m])}
-                           for law in laws for m in metrics])
+                           for law in laws for m in metric_cols])
     md_law = write("summary_by_law", by_law)
 
     rows = []
@@ -238,14 +296,14 @@ def sweep_report(sweep_dir: str | Path, out_dir: str | Path | None = None, *,
         for p in varied:
             groups = _value_groups(df[p]).loc[sub.index]
             for value, idx in sub.groupby(groups, sort=True).groups.items():
-                for m in metrics:
+                for m in metric_cols:
                     stats = _stats(sub.loc[idx, m])
                     rows.append({"law": law, "param": _short(p), "value": value, "metric": _short(m),
                                  **{k: stats[k] for k in ("n", "mean", "std", "p5", "p50", "p95")}})
     by_param = pd.DataFrame(rows, columns=["law", "param", "value", "metric", "n", "mean", "std", "p5", "p50", "p95"])
     md_param = write("summary_by_param", by_param)
 
-    best = _best(counted, df, varied, metrics)
+    best = _best(counted, df, varied, metric_cols)
     md_best = write("best", best)
 
     failed = df[~ok]
@@ -254,18 +312,15 @@ def sweep_report(sweep_dir: str | Path, out_dir: str | Path | None = None, *,
             out / "failures.csv", index=False)
         files.append(out / "failures.csv")
 
-    figures = []
-    for m in metrics:
-        path = out / f"box_{_safe(_short(m))}.png"
-        _box_plot(counted, m, laws, path)
-        figures.append(path)
     pair = _heatmap_params(df, varied)
-    if pair:
-        for m in metrics:
-            path = out / f"heatmap_{_safe(_short(m))}.png"
-            _heatmap(counted, m, laws, pair, df, path)
-            figures.append(path)
-    files.extend(figures)
+    figures: dict[str, list[Path]] = {}
+    for m in plotted:
+        paths = figures[m] = [out / f"box_{_safe(_short(m))}.png"]
+        _box_plot(counted, m, laws, paths[0])
+        if pair:
+            paths.append(out / f"heatmap_{_safe(_short(m))}.png")
+            _heatmap(counted, m, laws, pair, df, paths[1])
+        files.extend(paths)
 
     what = "ok runs" if include_incomplete or not has_completed else "ok runs that completed the path"
     lines = [f"# Sweep report: {Path(sweep_dir).resolve().name}", "",
@@ -276,9 +331,38 @@ def sweep_report(sweep_dir: str | Path, out_dir: str | Path | None = None, *,
              "## Best parameter set per metric", "", md_best if not best.empty else "(no counted runs)\n"]
     if varied:
         lines += ["## Metrics per parameter value", "", md_param]
-    lines += ["## Figures", ""] + [f"![{p.stem}]({p.name})" for p in figures] + [""]
+    lines += _figure_section(figures, [m for m in metric_cols if m not in figures], pair, laws, what,
+                             default=metrics is None)
     (out / "report.md").write_text("\n".join(lines), encoding="utf-8")
     files.append(out / "report.md")
     return SweepReport(out_dir=out, files=files, n_runs=len(df), n_failed=len(failed), n_counted=len(counted),
                        runs_by_law=counts, summary_by_law=by_law, summary_by_param=by_param, best=best,
-                       heatmap_params=pair)
+                       heatmap_params=pair, figure_metrics=tuple(_short(m) for m in figures))
+
+
+def _figure_section(figures: dict[str, list[Path]], not_plotted: list[str], pair: tuple[str, ...], laws: list[str],
+                    what: str, default: bool) -> list[str]:
+    """report.md's figure list and the figures as Markdown images (paths relative to report.md)."""
+    n = sum(len(p) for p in figures.values())
+    choice = ("the default choice: tracking errors, crab-angle RMSE, settling times, missed waypoints and "
+              "control effort" if default else "chosen with `--metrics`")
+    lines = ["## Figures", "",
+             f"{n} figures of {len(figures)} metrics ({choice}). Box plots: one box per law "
+             f"({', '.join(laws)}) over the {what}."
+             + (f" Heat maps: the mean over seeds per grid cell of `{_short(pair[0])}` (x) and "
+                f"`{_short(pair[1])}` (y), one panel per law." if pair else ""), ""]
+    if not_plotted:
+        lines += ["In the tables only: " + ", ".join(f"`{_short(m)}`" for m in not_plotted)
+                  + ". Choose other figures with `auvguide sweep-report DIR --metrics LIST`.", ""]
+    if not figures:
+        return lines + ["(no figures)", ""]
+    lines += ["| metric | " + ("box plot | heat map |" if pair else "box plot |"), "|---|---|" + ("---|" if pair else "")]
+    for m, paths in figures.items():
+        lines.append(f"| `{_short(m)}` | " + " | ".join(f"[{p.name}]({p.name})" for p in paths) + " |")
+    lines.append("")
+    for m, paths in figures.items():
+        name = _short(m)
+        lines += [f"### {name}", "", f"![{name}: box plot per law]({paths[0].name})", ""]
+        if len(paths) > 1:
+            lines += [f"![{name}: mean per grid cell, one panel per law]({paths[1].name})", ""]
+    return lines

@@ -10,6 +10,7 @@ A spec is one ``[sweep]`` table::
     draw_seed = 0                        # seed of the Generator that draws [sweep.random] values
     task = "auvguide.scenarios.runner:run_case"   # optional: "module:function" called once per run
     nan_ok = ["t_complete_s"]            # metrics allowed to be NaN in an ok run (default: DEFAULT_NAN_OK)
+    run_timeout_s = 600                  # optional: a run still going after this is recorded as failed
 
     [sweep.grid]                         # cartesian product of the listed values
     "guidance.k1" = [0.5, 1, 2]
@@ -55,7 +56,8 @@ DEFAULT_NAN_OK = ("t_complete_s", "t_first_miss_s", "settling_time_cross_track_s
 
 _PARAM_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_\-]*(\.[A-Za-z_][A-Za-z0-9_\-]*)*$")
 _TASK_RE = re.compile(r"^[A-Za-z_][\w]*(\.[A-Za-z_][\w]*)*:[A-Za-z_][\w]*$")
-_SWEEP_KEYS = ("name", "scenario", "laws", "seeds", "draw_seed", "task", "nan_ok", "grid", "random", "fixed")
+_SWEEP_KEYS = ("name", "scenario", "laws", "seeds", "draw_seed", "task", "nan_ok", "run_timeout_s", "grid", "random",
+               "fixed")
 _RANDOM_KEYS = ("low", "high", "n", "log")
 
 
@@ -78,6 +80,16 @@ def _integer(fieldname: str, value: Any, minimum: int) -> int:
     if value < minimum:
         raise ConfigError(fieldname, f"must be >= {minimum}, got {value!r}")
     return value
+
+
+def check_timeout(fieldname: str, value: Any) -> float | None:
+    """A per-run timeout: None, or a finite number of seconds > 0 (ConfigError naming ``fieldname``)."""
+    if value is None:
+        return None
+    v = _number(fieldname, value)
+    if v <= 0:
+        raise ConfigError(fieldname, f"must be > 0 seconds, got {value!r}")
+    return v
 
 
 def _table(fieldname: str, value: Any) -> Mapping[str, Any]:
@@ -158,7 +170,8 @@ class SweepSpec:
     """A validated sweep. Build it with :func:`load_spec` / :func:`parse_spec` or directly.
 
     ``scenario`` is what the task receives: a catalogue id (str) or the parsed scenario TOML (dict).
-    ``scenario_ref`` is what the spec said (the id, or the path as written).
+    ``scenario_ref`` is what the spec said (the id, or the path as written). ``run_timeout_s`` (None:
+    no limit) is the wall time after which a run is given up and recorded as failed.
     """
 
     scenario: Any
@@ -172,6 +185,7 @@ class SweepSpec:
     nan_ok: tuple[str, ...] = DEFAULT_NAN_OK
     name: str = ""
     scenario_ref: str = ""
+    run_timeout_s: float | None = None
 
     def __post_init__(self):
         if not isinstance(self.scenario, (str, Mapping)) or (isinstance(self.scenario, str) and not self.scenario):
@@ -209,6 +223,7 @@ class SweepSpec:
                 seen[name] = table
         if not isinstance(self.task, str) or not _TASK_RE.match(self.task):
             raise ConfigError("sweep.task", f'must look like "package.module:function", got {self.task!r}')
+        object.__setattr__(self, "run_timeout_s", check_timeout("sweep.run_timeout_s", self.run_timeout_s))
         object.__setattr__(self, "grid", MappingProxyType(dict(self.grid)))
         object.__setattr__(self, "random", MappingProxyType(dict(self.random)))
         object.__setattr__(self, "fixed", MappingProxyType(dict(self.fixed)))
@@ -267,6 +282,7 @@ class SweepSpec:
             "random": {k: {"low": r.low, "high": r.high, "n": r.n, "log": r.log} for k, r in self.random.items()},
             "fixed": dict(self.fixed),
             "nan_ok": list(self.nan_ok),
+            "run_timeout_s": self.run_timeout_s,
             **({} if isinstance(self.scenario, str) else {"scenario_table": dict(self.scenario)}),
         }
 
@@ -385,6 +401,7 @@ def parse_spec(doc: Mapping[str, Any], base_dir: str | Path = ".") -> SweepSpec:
         nan_ok=tuple(nan_ok),
         name=name,
         scenario_ref=sw["scenario"],
+        run_timeout_s=sw.get("run_timeout_s"),
     )
     resolve_task(spec.task)
     if spec.task == DEFAULT_TASK:

@@ -5,22 +5,26 @@ Layout of ``DIR``::
     DIR/sweep.json              manifest: the spec, the scenario digest, the task, the run count
     DIR/runs/part-*.parquet     one row per finished run; each part written to a hidden temporary
                                 file and renamed into place (atomic), so a killed sweep leaves only
-                                whole parts and loses at most the runs not yet flushed
+                                whole parts and loses at most the runs not yet flushed. Part names
+                                sort in the order they were written (UTC time of the writing
+                                session, then a sequence number)
     DIR/.lock                   held (``flock``) by the sweep writing to DIR
 
 Columns: ``run_id``, ``law``, ``seed``, ``param.<dotted path>`` (float64) for every override,
 ``metric.<name>`` (float64) for every metric a task returned, ``status`` (``ok``/``failed``),
 ``error`` (text or null), ``wall_time_s`` (the task call), ``worker`` (host:pid).
 Parts written at different times may hold different metric columns (a part of failed runs has
-none): read the dataset with :func:`load_results`, which unifies them.
+none): read the dataset with :func:`load_results`, which unifies them. A run re-run after a failure
+(``--resume --retry-failed``) has several rows; the newest (last part in name order) is its result.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import re
 import uuid
-from datetime import datetime, timezone
+from datetime import datetime, timedelta, timezone
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
@@ -45,6 +49,8 @@ _TYPES = {
 }
 MANIFEST = "sweep.json"
 FORMAT_VERSION = 1
+_STAMP_FORMAT = "%Y%m%dT%H%M%S%f"
+_PART_TIME = re.compile(r"^part-(\d{8}T\d{12})-")
 
 
 def flatten(record: Mapping[str, Any]) -> dict[str, Any]:
@@ -79,8 +85,7 @@ class ResultStore:
         self.runs_dir = self.root / "runs"
         self._seq = 0
         self._lock_fh = None
-        # Unique per store object (time, pid, random tag), so a later session never overwrites a part.
-        self._stamp = f"{datetime.now(timezone.utc):%Y%m%dT%H%M%S%f}-{os.getpid()}-{uuid.uuid4().hex[:8]}"
+        self._stamp: str | None = None  # set at the first write (see _session_stamp)
 
     # -- parts ---------------------------------------------------------------------------------
     def parts(self) -> list[Path]:
@@ -98,11 +103,31 @@ class ResultStore:
             ids.update(pq.read_table(p, columns=["run_id"]).column("run_id").to_pylist())
         return ids
 
+    def latest_status(self) -> dict[str, str]:
+        """Run id -> status (``ok`` / ``failed``) of its newest row."""
+        latest: dict[str, str] = {}
+        for p in self.parts():
+            t = pq.read_table(p, columns=["run_id", "status"])
+            latest.update(zip(t.column("run_id").to_pylist(), t.column("status").to_pylist()))
+        return latest
+
+    def _session_stamp(self) -> str:
+        """Unique per store object (UTC time, pid, random tag), so a later session never overwrites a
+        part, and later than every part already there, so name order is write order even if the clock
+        was set back between sessions (the writer lock keeps sessions apart)."""
+        now = datetime.now(timezone.utc).replace(tzinfo=None)
+        times = [m.group(1) for p in self.parts() if (m := _PART_TIME.match(p.name))]
+        if times and max(times) >= now.strftime(_STAMP_FORMAT):
+            now = datetime.strptime(max(times), _STAMP_FORMAT) + timedelta(microseconds=1)
+        return f"{now.strftime(_STAMP_FORMAT)}-{os.getpid()}-{uuid.uuid4().hex[:8]}"
+
     def write(self, records: list[Mapping[str, Any]]) -> Path | None:
         """Write one part atomically (temporary file, fsync, rename); None for no records."""
         if not records:
             return None
         self.runs_dir.mkdir(parents=True, exist_ok=True)
+        if self._stamp is None:
+            self._stamp = self._session_stamp()
         self._seq += 1
         final = self.runs_dir / f"part-{self._stamp}-{self._seq:06d}.parquet"
         tmp = self.runs_dir / f".{final.name}.tmp"
@@ -160,11 +185,13 @@ class ResultStore:
             self._lock_fh = None
 
 
-def load_results(root: str | Path) -> pd.DataFrame:
-    """Every row of a sweep directory (or of its ``runs`` folder) as one DataFrame.
+def load_results(root: str | Path, *, all_rows: bool = False) -> pd.DataFrame:
+    """The results of a sweep directory (or of its ``runs`` folder) as one DataFrame, one row per run.
 
-    Parts are read in name order and unified (a column missing in a part is null there). Columns are
-    ordered run_id, law, seed, params, metrics, status, error, wall_time_s, worker.
+    Parts are read in name order (write order) and unified (a column missing in a part is null
+    there). A run with several rows (re-run with ``--retry-failed``) keeps its newest; ``all_rows``
+    keeps every row, oldest first. Columns are ordered run_id, law, seed, params, metrics, status,
+    error, wall_time_s, worker.
     """
     root = Path(root)
     store = ResultStore(root.parent if root.name == "runs" and not (root / "runs").is_dir() else root)
@@ -175,6 +202,8 @@ def load_results(root: str | Path) -> pd.DataFrame:
         raise ConfigError("DIR", f"{store.root} holds no sweep results (no runs/part-*.parquet)")
     table = pa.concat_tables([pq.read_table(p) for p in parts], promote_options="default")
     df = table.to_pandas()
+    if not all_rows:
+        df = df.drop_duplicates("run_id", keep="last").reset_index(drop=True)
     return df[_ordered(df.columns)]
 
 

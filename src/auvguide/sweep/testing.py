@@ -19,12 +19,19 @@ A scenario given as a table may carry a ``[synthetic]`` table to steer the task:
     fail_above = { "guidance.k1" = 1.5 }       # raise RuntimeError when the override exceeds it
     nan_above = { "guidance.k1" = 1.5 }        # return rmse_cross_track_m = NaN instead
     crash_above = { "guidance.k1" = 1.5 }      # kill the worker process (os._exit(17))
+    hang_above = { "guidance.k1" = 1.5 }       # hang: sleep for hang_s seconds (default: for ever)
+    gil_hang_above = { "guidance.k1" = 1.5 }   # hang in C with the GIL held (ctypes), whole seconds
+    hang_s = 3                                 # how long a hang lasts (default: for ever)
+
+A GIL-holding hang is what compiled code that never releases the GIL does: no other thread of the
+process runs meanwhile (a watchdog thread cannot give the run up; only killing the process stops it).
 
 A scenario id (a string) runs with the defaults.
 """
 
 from __future__ import annotations
 
+import ctypes
 import math
 import os
 import time
@@ -36,7 +43,7 @@ import numpy as np
 from auvguide.core.errors import ConfigError
 
 TASK = "auvguide.sweep.testing:synthetic_case"
-_OPTIONS = ("steps", "sleep_s", "fail_above", "nan_above", "crash_above")
+_OPTIONS = ("steps", "sleep_s", "fail_above", "nan_above", "crash_above", "hang_above", "gil_hang_above", "hang_s")
 _U = 1.5
 _DT = 0.5
 _BOUND = 0.5  # projection bound of the crab-angle estimates (rad)
@@ -57,6 +64,16 @@ def _above(table: Mapping[str, float] | None, overrides: Mapping[str, float]) ->
     return None
 
 
+def _hang(seconds: float, hold_gil: bool) -> None:
+    """Sleep ``seconds`` (inf: for ever); with ``hold_gil``, in libc's sleep called with the GIL held."""
+    sleep = ctypes.pythonapi.sleep if hold_gil else time.sleep  # PyDLL: the GIL stays held
+    left = seconds
+    while left > 0:
+        step = min(left, 3600.0)
+        sleep(max(1, round(step)) if hold_gil else step)
+        left -= step
+
+
 def _sig(y: float, mu: float, fixed_time: bool) -> float:
     if not fixed_time:
         return y
@@ -73,6 +90,9 @@ def synthetic_case(scenario: Any, law: str, overrides: Mapping[str, float], seed
         raise RuntimeError(f"synthetic failure: {why}")
     if opts.get("sleep_s", 0.0) > 0:
         time.sleep(float(opts["sleep_s"]))
+    for key, hold_gil in (("hang_above", False), ("gil_hang_above", True)):
+        if _above(opts.get(key), overrides) is not None:
+            _hang(float(opts.get("hang_s", math.inf)), hold_gil)
 
     g = {k.split(".", 1)[1]: float(v) for k, v in overrides.items() if k.startswith("guidance.")}
     k1 = g.get("k1", 1.0)
