@@ -12,8 +12,10 @@ def register(sub) -> None:
         description="Runs ALOS, AFxTLOS and TVLD-AFxTLOS (and any law given with --guidance) on the paper's "
         "scenario over N disturbance seeds; writes results.json, results.md, the six figure panels and all traces.",
     )
-    p.add_argument("experiment", choices=["straight", "curved"])
-    p.add_argument("--seeds", type=int, default=1, help="number of disturbance seeds (default 1)")
+    p.add_argument("experiment", choices=["straight", "curved", "field"],
+                   help="straight / curved: the simulation study; field: the field protocol (four-waypoint mission, "
+                   "two days of disturbances) run in simulation through the backseat driver and a simulated frontseat")
+    p.add_argument("--seeds", type=int, default=1, help="number of disturbance seeds (default 1); for field: missions per day and law")
     p.add_argument("--guidance", action="append", default=None, metavar="NAME", help="law to run in addition (repeatable)")
     p.add_argument("--only", action="store_true", help="run only the laws given with --guidance")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
@@ -24,6 +26,8 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    if args.experiment == "field":
+        return _run_field(args)
     from auvguide.cli.cmd_run import _parse_set
     from auvguide.scenarios.catalogue import load_scenario
     from auvguide.scenarios.reproduce import EXPERIMENTS, reproduce
@@ -47,4 +51,19 @@ def run(args) -> int:
         vt = stats.get("rmse_vertical_track_m", {}).get("mean", float("nan"))
         comp = stats.get("completed", {}).get("mean", float("nan"))
         print(f"  {label:<14} RMSE y_e {ct:6.2f} m  RMSE z_e {vt:6.2f} m  completed {100 * comp:3.0f} %")
+    return 0
+
+
+def _run_field(args) -> int:
+    from auvguide.analysis.field_study import reproduce_field
+
+    laws = tuple(args.guidance) if args.guidance and args.only else ("alos", "afxtlos", "tvld-afxtlos") + tuple(
+        g for g in (args.guidance or []) if g not in ("alos", "afxtlos", "tvld-afxtlos"))
+    if args.set:
+        from auvguide.core.errors import ConfigError
+
+        raise ConfigError("--set", "is not available for the field experiment (its settings are in docs/field.md)")
+    doc = reproduce_field(args.out, runs=args.seeds, laws=laws, progress=not args.no_progress,
+                          command=f"auvguide reproduce field --seeds {args.seeds} --out {args.out}")
+    print(f"wrote {args.out}/field_results.json, field_results.md, figures and logs (simulation of the field protocol)")
     return 0
