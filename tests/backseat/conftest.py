@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -37,14 +38,18 @@ def write_mission(path: Path, *, law: str = "afxtlos", mode: str = "oms", fsync:
 
 
 class Frontseat:
-    def __init__(self, tmp: Path, *extra: str):
+    """``auvguide frontseat-sim`` in its own process: on a free TCP port, or (``pty=True``) on a new
+    pseudo-terminal whose slave device the backseat opens as its serial port."""
+
+    def __init__(self, tmp: Path, *extra: str, pty: bool = False):
         self.dir = tmp
         self.port_file = tmp / "port"
         self.log = tmp / "fs"
+        self.pty = pty
         self.out = open(tmp / "fs.out", "w")
+        where = ["--pty"] if pty else ["--listen", "127.0.0.1:0"]
         self.proc = subprocess.Popen(
-            PY + ["frontseat-sim", "--listen", "127.0.0.1:0", "--port-file", str(self.port_file), "--log",
-                  str(self.log), *extra],
+            PY + ["frontseat-sim", *where, "--port-file", str(self.port_file), "--log", str(self.log), *extra],
             stdout=self.out, stderr=subprocess.STDOUT,
         )
         for _ in range(600):  # up to 60 s for the interpreter and numba cache to load
@@ -53,11 +58,17 @@ class Frontseat:
             if self.proc.poll() is not None:
                 raise RuntimeError((tmp / "fs.out").read_text())
             time.sleep(0.1)
-        self.port = int(self.port_file.read_text())
+        text = self.port_file.read_text().strip()
+        self.device = text if pty else None
+        self.port = None if pty else int(text)
 
     @property
     def url(self) -> str:
-        return f"socket://127.0.0.1:{self.port}"
+        return self.device if self.pty else f"socket://127.0.0.1:{self.port}"
+
+    def events(self) -> list[dict]:
+        path = self.log / "frontseat_events.jsonl"
+        return [json.loads(l) for l in path.read_text().splitlines() if l.strip()] if path.exists() else []
 
     def stop(self) -> str:
         if self.proc.poll() is None:
@@ -75,8 +86,8 @@ class Frontseat:
 def frontseat(tmp_path):
     started = []
 
-    def start(*extra):
-        fs = Frontseat(tmp_path, *extra)
+    def start(*extra, pty=False):
+        fs = Frontseat(tmp_path, *extra, pty=pty)
         started.append(fs)
         return fs
 
@@ -85,7 +96,15 @@ def frontseat(tmp_path):
         fs.stop()
 
 
-def run_backseat(url: str, mission: Path, log: Path, *extra: str, timeout: float = 300) -> subprocess.CompletedProcess:
+def run_backseat(url: str, mission: Path, log: Path, *extra: str, timeout: float = 300,
+                 prog: list[str] | None = None) -> subprocess.CompletedProcess:
+    """``auvguide backseat`` as a user runs it (``prog``: another entry point with the same CLI)."""
     env = dict(os.environ)
-    return subprocess.run(PY + ["backseat", "--port", url, "--mission", str(mission), "--log", str(log), *extra],
+    return subprocess.run((prog or PY) + ["backseat", "--port", url, "--mission", str(mission), "--log", str(log),
+                                          *extra],
                           capture_output=True, text=True, timeout=timeout, env=env)
+
+
+def raw_lines(log: Path) -> list[list[str]]:
+    """``raw.log`` as ``[t_wall, tick, dir, line, (note)]`` rows."""
+    return [r.split("\t") for r in (log / "raw.log").read_text().splitlines() if r.count("\t") >= 3]

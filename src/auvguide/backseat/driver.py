@@ -18,6 +18,12 @@ never float time comparisons):
    ``$OMSTOP``), logged with the reason. A trip is latched for the rest of the run;
 5. one row in ``cycles.csv``, all logs flushed.
 
+Stopping: :meth:`BackseatDriver.request_stop` (the CLI calls it from its SIGTERM/SIGINT handlers;
+it only sets a flag, so it is safe in a signal handler or another thread) ends the run at the start
+of the next tick: no more guidance commands, the watchdog's safe action (``handback``: nothing
+sent; ``surface``; ``stop``), a last ``cycles.csv`` row with state ``stopped``, the ``end`` event
+with status ``interrupted`` and the reason, and every log flushed.
+
 Pacing: :class:`RealTimePacer` (wall clock, optionally ``time_scale`` times faster, for the simulated
 frontseat) or *lockstep* (simulation only): after each ``$OSD`` the simulated frontseat advances one
 period and answers ``$ACK,8,0,0`` after its data; the driver's next tick starts when that
@@ -125,7 +131,9 @@ class BackseatDriver:
         self.garbage = Counter()
         self.counts = Counter()
         self.watch = _Watch()
-        self._lock = threading.Lock()
+        self._lock = threading.Lock()  # the link: the loop's write and the monitor's safe action
+        self._trip_lock = threading.Lock()  # one trip, whether the loop or the monitor sees it first
+        self._stop_reason: str | None = None
         self._last_cycle_ns = time.monotonic_ns()
         self._stop_monitor = threading.Event()
         self._prev_att: tuple[float, float] | None = None
@@ -148,32 +156,42 @@ class BackseatDriver:
     # wire helpers
     # ------------------------------------------------------------------------------------------
 
-    def _send(self, msg, *, motion: bool = False, now: bool = False) -> None:
-        """Queue one sentence for this cycle's single write (``now``: write at once, monitor thread)."""
+    def _send(self, msg, *, motion: bool = False, now: bool = False, guidance: bool = False) -> None:
+        """Queue one sentence for this cycle's single write (``now``: write at once, monitor thread).
+
+        ``guidance``: a command of the guidance loop; such a command still queued when the watchdog
+        trips (the monitor thread can trip it while the cycle is computing) is not sent."""
         data = format_message(msg)
         if motion and self.dry_run:
             self.log.raw(self._tick, "d", data, "dry-run: not sent")
             return
         if not now:
-            self._out.append(data)
+            self._out.append((data, guidance))
             return
         with self._lock:
             ok = self.link.write(data)
+            if ok:
+                self.counts["lines_out"] += 1
         self.log.raw(self._tick, ">" if ok else "x", data, "" if ok else "write failed")
-        if ok:
-            self.counts["lines_out"] += 1
 
     def _flush_out(self) -> None:
         """Write the cycle's sentences in one write (one TCP segment on ``socket://``)."""
         if not self._out:
             return
         out, self._out = self._out, []
+        if self.watch.tripped or self._stop_reason is not None:
+            for data, guidance in out:
+                if guidance:
+                    self.log.raw(self._tick, "d", data, "not sent: watchdog tripped or stop requested")
+            out = [e for e in out if not e[1]]
+            if not out:
+                return
         with self._lock:
-            ok = self.link.write(b"".join(out))
-        for data in out:
+            ok = self.link.write(b"".join(data for data, _ in out))
+            if ok:
+                self.counts["lines_out"] += len(out)
+        for data, _ in out:
             self.log.raw(self._tick, ">" if ok else "x", data, "" if ok else "write failed")
-        if ok:
-            self.counts["lines_out"] += len(out)
 
     def _ingest(self, lines) -> None:
         for item in lines:
@@ -206,7 +224,7 @@ class BackseatDriver:
         t_end = time.monotonic() + self.lockstep_timeout_s
         while True:
             self._ingest(self.link.read_lines())
-            if self._acked or not self.link.connected:
+            if self._acked or not self.link.connected or self._stop_reason is not None:
                 break
             left = t_end - time.monotonic()
             if left <= 0:
@@ -220,13 +238,19 @@ class BackseatDriver:
     # watchdog
     # ------------------------------------------------------------------------------------------
 
-    def _trip(self, reason: str, detail: str = "") -> None:
-        if self.watch.tripped:
-            return
-        self.watch = _Watch(True, reason, self._tick)
+    def _trip(self, reason: str, detail: str = "", *, now: bool = False, **extra) -> bool:
+        """Latch the watchdog (once), log the trip with its reason, take the safe action (queued for
+        this cycle's write; ``now``: written at once, from the monitor thread). True if this call tripped it."""
+        with self._trip_lock:
+            if self.watch.tripped:
+                return False
+            self.watch = _Watch(True, reason, self._tick)
         self.log.event(self._tick, self._tick * self.dt, "watchdog", reason=reason, detail=detail,
-                       action=self.m.watchdog.action)
-        self._safe_action(first=True)
+                       action=self.m.watchdog.action, **extra)
+        if now:
+            self.log.flush()  # the loop may never come back to flush it
+        self._safe_action(first=True, now=now)
+        return True
 
     def _safe_action(self, first: bool = False, now: bool = False) -> None:
         act = self.m.watchdog.action
@@ -239,16 +263,21 @@ class BackseatDriver:
         # handback: nothing to send; the frontseat resumes its mission when the last command expires
 
     def _monitor(self) -> None:
-        """Thread: trip the watchdog when no cycle completed for ``loop_timeout_s`` (scaled)."""
+        """Thread: trip the watchdog when no cycle completed for ``loop_timeout_s`` (scaled).
+
+        Checks every ``min(50 ms, limit / 4)`` of wall time, so it trips at most that long after the
+        limit. The trip is logged (and flushed) at once; the safe action is written at once too, but
+        a loop stuck in a write holds the link, so on a blocked line it goes out (or fails) only when
+        that write returns: ``handback`` then relies on the frontseat's command timeout."""
         limit_ns = int(self.m.watchdog.loop_timeout_s / self.time_scale * 1e9)
         while not self._stop_monitor.wait(min(0.05, limit_ns * 1e-9 / 4)):
             if self.watch.tripped:
                 continue
-            if time.monotonic_ns() - self._last_cycle_ns > limit_ns:
-                self.watch = _Watch(True, "loop_stalled", self._tick)
-                self.log.event(self._tick, self._tick * self.dt, "watchdog", reason="loop_stalled",
-                               detail=f"no cycle for {self.m.watchdog.loop_timeout_s} s", action=self.m.watchdog.action)
-                self._safe_action(first=True, now=True)
+            stalled_ns = time.monotonic_ns() - self._last_cycle_ns
+            if stalled_ns > limit_ns:
+                stalled_s = stalled_ns * 1e-9 * self.time_scale
+                self._trip("loop_stalled", f"no cycle for {stalled_s:.2f} s > {self.m.watchdog.loop_timeout_s} s "
+                           f"(tick {self._tick} in progress)", now=True, stalled_s=stalled_s)
 
     # ------------------------------------------------------------------------------------------
     # commands
@@ -260,7 +289,7 @@ class BackseatDriver:
         depth = min(max(depth, 0.0), d.max_depth)
         cmd = ServoCommand(psi_d, depth, d.max_pitch, self.m.speed, d.command_timeout_s)
         if self._tick % d.command_every == 0:
-            self._send(oms_from_si(self.m.iver, cmd), motion=True)
+            self._send(oms_from_si(self.m.iver, cmd), motion=True, guidance=True)
         return {"cmd_mode": "oms", "cmd_heading": psi_d, "cmd_depth": depth, "cmd_max_pitch": d.max_pitch,
                 "cmd_speed": self.m.speed, "cmd_timeout": d.command_timeout_s}
 
@@ -285,7 +314,7 @@ class BackseatDriver:
                                            theta_dot=theta_dot, theta_d_dot=theta_d_dot)
         fins = omp_bytes(delta_r, delta_s, self.m.speed, o)
         if self._tick % d.command_every == 0:
-            self._send(OMP(fins=fins, timeout_s=d.command_timeout_s), motion=True)
+            self._send(OMP(fins=fins, timeout_s=d.command_timeout_s), motion=True, guidance=True)
         return {"cmd_mode": "omp", "cmd_speed": self.m.speed, "cmd_timeout": d.command_timeout_s,
                 "delta_r": delta_r, "delta_s": delta_s, "fins": "".join(f"{b:02X}" for b in fins)}
 
@@ -319,6 +348,7 @@ class BackseatDriver:
         pacer = RealTimePacer(self.dt, self.time_scale)
         monitor = None
         if not self.lockstep:
+            self._last_cycle_ns = time.monotonic_ns()  # the warm-up and the link opening are no stall
             monitor = threading.Thread(target=self._monitor, name="backseat-watchdog", daemon=True)
             monitor.start()
         start_limit = int(math.ceil(d.startup_timeout_s / self.dt))
@@ -341,36 +371,44 @@ class BackseatDriver:
                     row.update({f: getattr(sol, f) for f in ("lat", "lon", "x", "y", "z", "phi", "theta", "psi", "U",
                                                              "u", "v", "w", "alpha", "beta", "nav_age", "att_age",
                                                              "fs_mode")})
-                if state == "wait_nav":
-                    if sol is not None:
-                        state = "active"
-                        self.log.event(k, k * self.dt, "navigation", detail="first fix", x=sol.x, y=sol.y, z=sol.z)
-                    elif k >= start_limit:
-                        outcome = Outcome("no_navigation", f"no navigation within {d.startup_timeout_s} s", k)
-                if state == "active" and not self.watch.tripped and sol is not None:
-                    lim = m.watchdog.nav_timeout_s
-                    if sol.nav_age > lim:
-                        self._trip("nav_timeout", f"position {sol.nav_age:.2f} s old > {lim} s")
-                    elif sol.att_age > lim:
-                        self._trip("attitude_timeout", f"attitude {sol.att_age:.2f} s old > {lim} s")
-                if state == "active" and not self.watch.tripped:
-                    row.update(self._guidance_cycle(sol))
-                    if self.runner.completed and complete_tick < 0:
-                        complete_tick = k
-                        state = "completed"
-                        self.log.event(k, k * self.dt, "completed", x=sol.x, y=sol.y, z=sol.z)
-                        self._on_complete()
-                if self.watch.tripped:
-                    if state != "tripped":
-                        state = "tripped"
-                    elif m.watchdog.action == "surface":
-                        self._safe_action()
-                    if k - self.watch.tick >= exit_ticks:
-                        outcome = Outcome("watchdog", self.watch.reason, k)
-                if state == "completed" and k > complete_tick:
-                    outcome = Outcome("completed", f"waypoint list completed at t = {complete_tick * self.dt:.1f} s", k)
-                if outcome is None and k >= max_ticks:
-                    outcome = Outcome("timeout", f"mission time limit {d.max_duration_s} s", k)
+                stop = self._stop_reason
+                if stop is not None:
+                    # stop commanding, take the safe action (handback: nothing to send), end the run
+                    state = "stopped"
+                    self._safe_action(first=not self.watch.tripped)
+                    outcome = Outcome("interrupted", stop, k)
+                else:
+                    if state == "wait_nav":
+                        if sol is not None:
+                            state = "active"
+                            self.log.event(k, k * self.dt, "navigation", detail="first fix", x=sol.x, y=sol.y, z=sol.z)
+                        elif k >= start_limit:
+                            outcome = Outcome("no_navigation", f"no navigation within {d.startup_timeout_s} s", k)
+                    if state == "active" and not self.watch.tripped and sol is not None:
+                        lim = m.watchdog.nav_timeout_s
+                        if sol.nav_age > lim:
+                            self._trip("nav_timeout", f"position {sol.nav_age:.2f} s old > {lim} s")
+                        elif sol.att_age > lim:
+                            self._trip("attitude_timeout", f"attitude {sol.att_age:.2f} s old > {lim} s")
+                    if state == "active" and not self.watch.tripped:
+                        row.update(self._guidance_cycle(sol))
+                        if self.runner.completed and complete_tick < 0:
+                            complete_tick = k
+                            state = "completed"
+                            self.log.event(k, k * self.dt, "completed", x=sol.x, y=sol.y, z=sol.z)
+                            self._on_complete()
+                    if self.watch.tripped:
+                        if state != "tripped":
+                            state = "tripped"
+                        elif m.watchdog.action == "surface":
+                            self._safe_action()
+                        if k - self.watch.tick >= exit_ticks:
+                            outcome = Outcome("watchdog", self.watch.reason, k)
+                    if state == "completed" and k > complete_tick:
+                        outcome = Outcome("completed",
+                                          f"waypoint list completed at t = {complete_tick * self.dt:.1f} s", k)
+                    if outcome is None and k >= max_ticks:
+                        outcome = Outcome("timeout", f"mission time limit {d.max_duration_s} s", k)
                 if k % d.osd_every == 0 and outcome is None:
                     self._send(OSD(d.osd_requests))
                 self._flush_out()
@@ -387,8 +425,12 @@ class BackseatDriver:
                         late = math.nan
                     else:
                         late = pacer.wait(k)
-        except KeyboardInterrupt:
-            outcome = Outcome("interrupted", "interrupted", self._tick)
+        except KeyboardInterrupt:  # no handler installed (library use): best effort safe action
+            outcome = Outcome("interrupted", "KeyboardInterrupt", self._tick)
+            self._out = []
+            self._stop_reason = outcome.reason
+            self._safe_action(first=not self.watch.tripped)
+            self._flush_out()
         finally:
             self._stop_monitor.set()
             if monitor is not None:
@@ -397,9 +439,18 @@ class BackseatDriver:
                            reason=outcome.reason if outcome else "exception", garbage=dict(self.garbage),
                            lines_in=self.counts["lines_in"], lines_out=self.counts["lines_out"],
                            disconnects=self.link.stats.disconnects, opens=self.link.stats.opens,
-                           lockstep_timeouts=self.counts["lockstep_timeouts"], rebases=pacer.rebases)
+                           lockstep_timeouts=self.counts["lockstep_timeouts"], rebases=pacer.rebases,
+                           **({"action": m.watchdog.action} if outcome and outcome.status == "interrupted" else {}))
             self.log.flush()
         return outcome
+
+    def request_stop(self, reason: str = "stop requested") -> None:
+        """Ask the loop to end at the start of its next tick (safe action, ``end`` event, logs flushed).
+
+        Only sets a flag: safe to call from a signal handler or another thread. ``run()`` then
+        returns ``Outcome("interrupted", reason, tick)``. The first request's reason is kept."""
+        if self._stop_reason is None:
+            self._stop_reason = str(reason)
 
     def _on_complete(self) -> None:
         act = self.m.on_complete

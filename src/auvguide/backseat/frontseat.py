@@ -28,14 +28,23 @@ latency (s of simulated time every outgoing line is held), dropped lines, corrup
 checksum, truncation, a non-ASCII byte, an unknown id, an absurd value re-framed with a valid
 checksum), dead-reckoning drift (m/s while submerged, direction ``dr_dir_deg``) corrected by the
 first GPS fix at the surface, a GPS position jump (m, random direction, decaying over
-``gps_settle_s``) at each surfacing, and a cut link (the client socket is closed and the port refuses
-connections from ``cut_at`` for ``cut_for`` s of simulated time).
+``gps_settle_s``) at each surfacing, a cut link (the client socket is closed and the port refuses
+connections from ``cut_at`` for ``cut_for`` s of simulated time; on a pseudo-terminal: a dead line,
+nothing sent, input discarded), and an input stall (from ``stall_at`` for ``stall_for`` s, default
+for good, the frontseat stops reading its input, as a hung UVC serial task or a line held by
+RTS/CTS flow control: the backseat's commands are not obeyed, and on a serial device its writes
+block once the kernel's few-kB buffer is full; over TCP the socket buffers absorb megabytes).
+
+Transports: TCP (:meth:`FrontseatSim.serve`, the backseat's ``socket://`` URL) or a
+pseudo-terminal (:meth:`FrontseatSim.serve_pty`, POSIX): the backseat opens the slave device
+``/dev/pts/N`` exactly as the vehicle's serial port.
 """
 
 from __future__ import annotations
 
 import json
 import math
+import os
 import select
 import socket
 import time
@@ -58,7 +67,7 @@ from auvguide.core.errors import ConfigError
 
 _FAULT_KEYS = {
     "latency": 0.0, "drop": 0.0, "corrupt": 0.0, "gps_jump": 0.0, "gps_settle_s": 10.0, "dr_drift": 0.0,
-    "dr_dir_deg": 45.0, "cut_at": -1.0, "cut_for": 0.0, "seed": 0,
+    "dr_dir_deg": 45.0, "cut_at": -1.0, "cut_for": 0.0, "stall_at": -1.0, "stall_for": math.inf, "seed": 0,
 }
 
 
@@ -75,6 +84,8 @@ class FaultSpec:
     dr_dir_deg: float = 45.0
     cut_at: float = -1.0
     cut_for: float = 0.0
+    stall_at: float = -1.0
+    stall_for: float = math.inf
     seed: int = 0
 
     def __post_init__(self):
@@ -87,6 +98,11 @@ class FaultSpec:
                 raise ConfigError(f"faults.{f}", f"must be finite and >= 0, got {getattr(self, f)!r}")
         if not (self.gps_settle_s > 0):
             raise ConfigError("faults.gps_settle_s", "must be > 0")
+        if not (self.stall_for >= 0.0):  # inf (the default) = for good
+            raise ConfigError("faults.stall_for", f"must be >= 0 (s, inf = for good), got {self.stall_for!r}")
+        for f in ("cut_at", "stall_at"):
+            if math.isnan(getattr(self, f)) or math.isinf(getattr(self, f)):
+                raise ConfigError(f"faults.{f}", f"must be finite (s; < 0 = never), got {getattr(self, f)!r}")
 
     @classmethod
     def parse(cls, spec: str | None) -> "FaultSpec":
@@ -445,14 +461,22 @@ class FrontseatSim:
 
     # -- server ---------------------------------------------------------------------------------
     def serve(self, host: str, port: int, *, ready=None) -> dict:
-        """Listen on ``host:port`` and run. ``ready(port)`` is called once listening (port 0 = any)."""
+        """Listen on TCP ``host:port`` and run. ``ready(port)`` is called once listening (port 0 = any)."""
+        p = _TcpPort(host, port)
+        return self._serve(p, (lambda: ready(p.port)) if ready else None)
+
+    def serve_pty(self, *, ready=None, link: str | Path | None = None) -> dict:
+        """Serve on a new pseudo-terminal and run: the backseat opens its slave device as a serial
+        port (``--port /dev/pts/N``). ``ready(path)`` is called with the device path once it exists;
+        ``link``: also make this symlink to it (removed at the end)."""
+        p = _PtyPort(link)
+        return self._serve(p, (lambda: ready(p.path)) if ready else None)
+
+    def _serve(self, port: "_TcpPort | _PtyPort", ready) -> dict:
         c = self.cfg
         f = c.faults
-        lsock = self._listen(host, port)
-        port = lsock.getsockname()[1]
         if ready:
-            ready(port)
-        client: socket.socket | None = None
+            ready()
         splitter = LineSplitter()
         n_target = 0
         anchor_wall = time.monotonic_ns()
@@ -462,9 +486,12 @@ class FrontseatSim:
         cut_start = int(round(f.cut_at / c.h)) if f.cut_at >= 0 else -1
         cut_end = cut_start + int(round(f.cut_for / c.h))
         cutting = False
+        stall_start = int(round(f.stall_at / c.h)) if f.stall_at >= 0 else -1
+        stall_end = stall_start + int(round(f.stall_for / c.h)) if math.isfinite(f.stall_for) else math.inf
+        stalling = False
         max_steps = math.inf if not math.isfinite(c.duration_s) else int(round(c.duration_s / c.h))
         step_ns = c.h / c.time_scale * 1e9
-        self.event("listen", port=port, lockstep=c.lockstep, time_scale=c.time_scale)
+        self.event("listen", port=port.name, transport=port.kind, lockstep=c.lockstep, time_scale=c.time_scale)
         try:
             while self.step_n < max_steps:
                 now = time.monotonic_ns()
@@ -473,53 +500,41 @@ class FrontseatSim:
                     cutting = True
                     self.counts["cuts"] += 1
                     self.event("link_cut")
-                    if client is not None:
-                        client.close()
-                        client = None
-                    lsock.close()
-                    lsock = None
+                    port.cut()
                 if cutting and self.step_n >= cut_end:
                     cutting = False
-                    lsock = self._listen(host, port)
+                    port.restore()
                     self.event("link_restored")
-                if client is None and lsock is not None:
-                    r, _, _ = select.select([lsock], [], [], 0)
-                    if r:
-                        client, addr = lsock.accept()
-                        client.setblocking(False)
-                        client.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-                        splitter.reset()
-                        self.event("client", addr=str(addr))
+                # the input stall: the frontseat stops reading (its input backs up to the backseat)
+                if stall_start >= 0 and not stalling and stall_start <= self.step_n < stall_end:
+                    stalling = True
+                    self.event("input_stall")
+                if stalling and self.step_n >= stall_end:
+                    stalling = False
+                    self.event("input_resumed")
                 # input
-                if client is not None:
-                    try:
-                        data = client.recv(65536)
-                        if data == b"":
-                            raise ConnectionResetError("peer closed")
-                    except BlockingIOError:
-                        data = b""
-                    except OSError as exc:
-                        self.event("client_lost", detail=str(exc))
-                        client.close()
-                        client = None
-                        data = b""
-                    for line in splitter.feed(data):
-                        msg = line if isinstance(line, Garbage) else parse(line, require_checksum=c.iver.require_checksum)
-                        if isinstance(msg, Garbage):
-                            self.counts["garbage_in"] += 1
-                            continue
-                        self.counts["lines_in"] += 1
-                        if isinstance(msg, OSD):
-                            self.counts["osd"] += 1
-                            if c.lockstep:
-                                if now - last_osd_wall > c.lockstep_idle_s * 1e9:
-                                    n_target = self.step_n
-                                n_target += c.steps_per_osd
-                                last_osd_wall = now
-                                pending_ack = True
-                        else:
-                            self.handle(msg)
-                lock_active = c.lockstep and client is not None and (now - last_osd_wall) < c.lockstep_idle_s * 1e9
+                data = port.poll(read=not stalling)
+                for kind, detail in port.pop_events():
+                    if kind == "client":
+                        splitter.reset()
+                    self.event(kind, **({"addr": detail} if kind == "client" else {"detail": detail}))
+                for line in splitter.feed(data):
+                    msg = line if isinstance(line, Garbage) else parse(line, require_checksum=c.iver.require_checksum)
+                    if isinstance(msg, Garbage):
+                        self.counts["garbage_in"] += 1
+                        continue
+                    self.counts["lines_in"] += 1
+                    if isinstance(msg, OSD):
+                        self.counts["osd"] += 1
+                        if c.lockstep:
+                            if now - last_osd_wall > c.lockstep_idle_s * 1e9:
+                                n_target = self.step_n
+                            n_target += c.steps_per_osd
+                            last_osd_wall = now
+                            pending_ack = True
+                    else:
+                        self.handle(msg)
+                lock_active = c.lockstep and port.connected and (now - last_osd_wall) < c.lockstep_idle_s * 1e9
                 if c.lockstep and last_osd_wall < 0:
                     # lockstep: simulated time starts with the backseat's first $OSD
                     anchor_wall, anchor_n = now, self.step_n
@@ -541,36 +556,26 @@ class FrontseatSim:
                 if lock_active and pending_ack and self.step_n >= target:
                     due.append((format_message(ACK(msg_type=8, status=0, error=0)), False))
                     pending_ack = False
-                if client is None:
-                    self.counts["unsent"] = self.counts.get("unsent", 0) + len(due)
-                elif due:
-                    try:
-                        client.sendall(b"".join(d for d, _ in due))
+                if due:
+                    if port.send(b"".join(d for d, _ in due)):
                         self.counts["lines_out"] += len(due)
                         self.counts["corrupted"] += sum(bad for _, bad in due)
-                    except OSError as exc:
-                        self.event("client_lost", detail=str(exc))
-                        client.close()
-                        client = None
+                    else:
+                        self.counts["unsent"] = self.counts.get("unsent", 0) + len(due)
+                    for kind, detail in port.pop_events():
+                        self.event(kind, detail=detail)
                 # wait for input or the next step
                 if lock_active:
                     timeout = 0.05
                 else:
                     next_ns = anchor_wall + (self.step_n - anchor_n + 1) * step_ns
                     timeout = max(0.0, (next_ns - time.monotonic_ns()) * 1e-9)
-                rl = [s for s in (client, lsock if client is None else None) if s is not None]
-                if rl:
-                    select.select(rl, [], [], min(timeout, 0.05))
-                else:
-                    time.sleep(min(timeout, 0.05))
+                port.wait(min(timeout, 0.05), read=not stalling)
         except KeyboardInterrupt:
             pass
         finally:
             self.event("end", **self.counts)
-            if client is not None:
-                client.close()
-            if lsock is not None:
-                lsock.close()
+            port.close()
             for fh in (self._csv, self._ev):
                 if fh:
                     fh.close()
@@ -578,12 +583,228 @@ class FrontseatSim:
 
     @staticmethod
     def _listen(host: str, port: int) -> socket.socket:
-        s = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-        s.bind((host, port))
-        s.listen(1)
-        s.setblocking(False)
-        return s
+        return _listen(host, port)
+
+
+def _listen(host: str, port: int) -> socket.socket:
+    s = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+    s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    s.bind((host, port))
+    s.listen(1)
+    s.setblocking(False)
+    return s
+
+
+class _TcpPort:
+    """The simulator's end of a TCP link: one client at a time. A cut closes the client and the
+    listening socket (connections are refused) until :meth:`restore`."""
+
+    kind = "tcp"
+
+    def __init__(self, host: str, port: int):
+        self.host = host
+        self.lsock: socket.socket | None = _listen(host, port)
+        self.port = self.lsock.getsockname()[1]
+        self.name = f"{host}:{self.port}"
+        self.client: socket.socket | None = None
+        self._events: list[tuple[str, str]] = []
+
+    @property
+    def connected(self) -> bool:
+        return self.client is not None
+
+    def pop_events(self) -> list[tuple[str, str]]:
+        ev, self._events = self._events, []
+        return ev
+
+    def _drop(self, detail: str) -> None:
+        self._events.append(("client_lost", detail))
+        if self.client is not None:
+            self.client.close()
+        self.client = None
+
+    def poll(self, read: bool = True) -> bytes:
+        """Accept a waiting client; return the bytes available now (``read=False``: leave them)."""
+        if self.client is None and self.lsock is not None:
+            r, _, _ = select.select([self.lsock], [], [], 0)
+            if r:
+                self.client, addr = self.lsock.accept()
+                self.client.setblocking(False)
+                self.client.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+                self._events.append(("client", str(addr)))
+        if self.client is None or not read:
+            return b""
+        try:
+            data = self.client.recv(65536)
+            if data == b"":
+                raise ConnectionResetError("peer closed")
+        except BlockingIOError:
+            return b""
+        except OSError as exc:
+            self._drop(str(exc))
+            return b""
+        return data
+
+    def send(self, data: bytes) -> bool:
+        if self.client is None:
+            return False
+        try:
+            self.client.sendall(data)
+        except OSError as exc:
+            self._drop(str(exc))
+            return False
+        return True
+
+    def wait(self, timeout: float, read: bool = True) -> None:
+        rl = [s for s in ((self.client if read else None), (self.lsock if self.client is None else None))
+              if s is not None]
+        if rl:
+            select.select(rl, [], [], timeout)
+        else:
+            time.sleep(timeout)
+
+    def cut(self) -> None:
+        if self.client is not None:
+            self.client.close()
+            self.client = None
+        if self.lsock is not None:
+            self.lsock.close()
+            self.lsock = None
+
+    def restore(self) -> None:
+        self.lsock = _listen(self.host, self.port)
+
+    def close(self) -> None:
+        self.cut()
+
+
+class _PtyPort:
+    """The simulator's end of a pseudo-terminal (POSIX). The backseat opens the slave device
+    (``path``, ``/dev/pts/N``) as a serial port; the simulator reads and writes the master.
+
+    Like a serial device: the backseat may open and close it at any time (connected = the slave is
+    open, seen as the master's reads not failing with ``EIO``); the kernel buffers a few kB each
+    way, so when the simulator stops reading (the ``stall_at`` fault) the backseat's writes block
+    once that buffer is full. A cut is a dead line, as a pulled cable: nothing is written, input
+    is read and discarded, the device stays. Output the backseat is not reading is kept up to
+    ``out_limit`` bytes (whole sentences), then dropped."""
+
+    kind = "pty"
+    out_limit = 65536
+
+    def __init__(self, link: str | Path | None = None):
+        import errno
+        import tty
+
+        self._eio = errno.EIO
+        master, slave = os.openpty()
+        tty.setraw(slave)  # no echo, no CR/LF translation until the backseat configures the port
+        self.path = os.ttyname(slave)
+        os.close(slave)
+        os.set_blocking(master, False)
+        self.fd = master
+        self.name = self.path
+        self.link = None
+        if link:
+            link = Path(link)
+            tmp = link.with_name(link.name + ".tmp")
+            if tmp.is_symlink() or tmp.exists():
+                tmp.unlink()
+            os.symlink(self.path, tmp)
+            os.replace(tmp, link)
+            self.link = link
+        self._connected = False
+        self._dead = False
+        self._out = b""
+        self._events: list[tuple[str, str]] = []
+
+    @property
+    def connected(self) -> bool:
+        return self._connected
+
+    def pop_events(self) -> list[tuple[str, str]]:
+        ev, self._events = self._events, []
+        return ev
+
+    def _state(self, up: bool) -> None:
+        if up and not self._connected:
+            self._events.append(("client", self.path))
+        elif not up and self._connected:
+            self._events.append(("client_lost", f"{self.path} closed"))
+            self._out = b""
+        self._connected = up
+
+    def poll(self, read: bool = True) -> bytes:
+        """Bytes the backseat wrote (``read=False``: leave them in the kernel buffer)."""
+        if self.fd < 0:
+            return b""
+        if not read:
+            self._flush()
+            return b""
+        chunks = []
+        try:
+            for _ in range(16):
+                d = os.read(self.fd, 65536)
+                if not d:
+                    break
+                chunks.append(d)
+        except BlockingIOError:  # the slave is open, nothing to read
+            self._state(True)
+        except OSError as exc:
+            if exc.errno != self._eio:
+                raise
+            self._state(False)  # nobody has the slave open
+        if chunks:
+            self._state(True)
+        self._flush()
+        return b"" if self._dead else b"".join(chunks)
+
+    def _flush(self) -> None:
+        if not self._out or self.fd < 0:
+            return
+        try:
+            n = os.write(self.fd, self._out)
+        except BlockingIOError:
+            return
+        except OSError as exc:
+            if exc.errno != self._eio:
+                raise
+            self._state(False)
+            return
+        self._out = self._out[n:]
+
+    def send(self, data: bytes) -> bool:
+        if self._dead or not self._connected or len(self._out) >= self.out_limit:
+            return False
+        self._out += data
+        self._flush()
+        return True
+
+    def wait(self, timeout: float, read: bool = True) -> None:
+        if self.fd >= 0 and read and self._connected:
+            # a slave closed meanwhile makes the master readable (EIO): the next poll sees it
+            select.select([self.fd], [], [], timeout)
+        else:
+            time.sleep(timeout)
+
+    def cut(self) -> None:
+        self._dead = True
+        self._out = b""
+
+    def restore(self) -> None:
+        self._dead = False
+
+    def close(self) -> None:
+        if self.link is not None:
+            try:
+                if self.link.is_symlink():
+                    self.link.unlink()
+            except OSError:
+                pass
+            self.link = None
+        if self.fd >= 0:
+            os.close(self.fd)
+            self.fd = -1
 
 
 def config_from_kwargs(**kw) -> FrontseatConfig:

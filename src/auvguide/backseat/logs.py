@@ -12,6 +12,11 @@ power cut or a SIGKILL loses at most the cycle in progress):
   written with ``backslashreplace`` so non-ASCII garbage stays one line.
 * ``events.jsonl``: one JSON object per event (start, link lost/open, watchdog trip, completion).
 * ``meta.json``: the mission, law, params, origin and auvguide version, written once at start.
+
+Thread safety: the driver's watchdog thread writes events and raw lines while the loop writes its
+cycle; every write, flush and close holds one lock, so each record is written whole, and the
+newline-terminated lines of different threads never interleave. Writes after :meth:`RunLog.close`
+are dropped (a late watchdog record during shutdown), never raised.
 """
 
 from __future__ import annotations
@@ -19,6 +24,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import threading
 import time
 from pathlib import Path
 from typing import Any, Mapping
@@ -69,34 +75,55 @@ class RunLog:
             tmp.write_text(json.dumps(meta, indent=2, default=str) + "\n", encoding="utf-8")
             os.replace(tmp, self.dir / "meta.json")
         self.rows = 0
+        self._lock = threading.Lock()
+        self._closed = False
 
     def raw(self, tick: int, direction: str, line: bytes, note: str = "") -> None:
         text = line.rstrip(b"\r\n").decode("ascii", "backslashreplace")
         tail = f"\t{note}" if note else ""
-        self._raw.write(f"{time.time():.6f}\t{tick}\t{direction}\t{text}{tail}\n")
+        rec = f"{time.time():.6f}\t{tick}\t{direction}\t{text}{tail}\n"
+        with self._lock:
+            if not self._closed:
+                self._raw.write(rec)
 
     def event(self, tick: int, t: float, kind: str, **data: Any) -> None:
         rec = {"tick": tick, "t": t, "t_wall": time.time(), "event": kind}
         rec.update(data)
-        self._events.write(json.dumps(rec, default=str) + "\n")
+        line = json.dumps(rec, default=str) + "\n"
+        with self._lock:
+            if not self._closed:
+                self._events.write(line)
 
     def cycle(self, row: Mapping[str, Any]) -> None:
         """Append one cycle row and flush every file (the end of a cycle)."""
-        self._cycles.write(",".join(_cell(row.get(c)) for c in CYCLE_COLUMNS) + "\n")
-        self.rows += 1
-        self.flush()
+        line = ",".join(_cell(row.get(c)) for c in CYCLE_COLUMNS) + "\n"
+        with self._lock:
+            if self._closed:
+                return
+            self._cycles.write(line)
+            self.rows += 1
+            self._flush_locked()
 
     def flush(self) -> None:
+        with self._lock:
+            if not self._closed:
+                self._flush_locked()
+
+    def _flush_locked(self) -> None:
         for f in (self._raw, self._events, self._cycles):
             f.flush()
             if self.fsync:
                 os.fsync(f.fileno())
 
     def close(self) -> None:
-        for f in (self._raw, self._events, self._cycles):
-            try:
-                f.flush()
-                if self.fsync:
-                    os.fsync(f.fileno())
-            finally:
-                f.close()
+        with self._lock:
+            if self._closed:
+                return
+            self._closed = True
+            for f in (self._raw, self._events, self._cycles):
+                try:
+                    f.flush()
+                    if self.fsync:
+                        os.fsync(f.fileno())
+                finally:
+                    f.close()

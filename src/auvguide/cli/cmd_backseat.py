@@ -4,12 +4,19 @@
     auvguide backseat example-config        (or --example)   a complete mission file
     auvguide backseat --interface                            sentences read and written, with examples
 
-Exit codes: 0 mission completed, 1 watchdog trip / timeout / no navigation, 2 bad input.
+Exit codes: 0 mission completed, 1 watchdog trip / timeout / no navigation, 2 bad input,
+128 + N after signal N: 143 SIGTERM, 130 SIGINT (the driver stops commanding, takes the watchdog's
+safe action, writes the ``end`` event and flushes its logs first).
 """
 
 from __future__ import annotations
 
+import signal
 import sys
+import threading
+
+STOP_SIGNALS = (signal.SIGTERM, signal.SIGINT)
+"""Signals that end a run cleanly (exit code ``128 + signal number``)."""
 
 
 def register(sub) -> None:
@@ -53,6 +60,29 @@ def run(args) -> int:
     if not (args.time_scale > 0):
         raise ConfigError("--time-scale", "must be > 0")
 
+    # SIGTERM/SIGINT: ask the driver to stop at its next tick (a flag: no I/O in the handler). A
+    # signal before the driver exists is remembered and passed on as soon as it does.
+    got: list[int] = []
+    holder: dict = {}
+
+    def _on_signal(signum, frame):
+        if not got:
+            got.append(signum)
+        if "driver" in holder:
+            holder["driver"].request_stop(signal.Signals(got[0]).name)
+
+    # (handlers can only be installed from the main thread; called from another, the caller's own
+    # signal handling stays in place)
+    in_main = threading.current_thread() is threading.main_thread()
+    previous = {sig: signal.signal(sig, _on_signal) for sig in STOP_SIGNALS} if in_main else {}
+    try:
+        return _run(args, got, holder)
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
+def _run(args, got: list, holder: dict) -> int:
     from auvguide.backseat.driver import BackseatDriver
     from auvguide.backseat.logs import RunLog
     from auvguide.backseat.mission import load_mission
@@ -75,9 +105,12 @@ def run(args) -> int:
         pass
     log = RunLog(args.log, fsync=mission.fsync, meta=meta)
     link = Link(args.port, baudrate=args.baud, reconnect_interval_s=args.reconnect_s)
-    driver = BackseatDriver(mission, link, log, law=args.guidance, mode=args.mode, dry_run=args.dry_run,
-                            time_scale=args.time_scale, lockstep=args.lockstep)
     try:
+        driver = BackseatDriver(mission, link, log, law=args.guidance, mode=args.mode, dry_run=args.dry_run,
+                                time_scale=args.time_scale, lockstep=args.lockstep)
+        holder["driver"] = driver
+        if got:
+            driver.request_stop(signal.Signals(got[0]).name)
         outcome = driver.run()
     finally:
         link.close()
@@ -89,4 +122,6 @@ def run(args) -> int:
     if outcome.status == "completed":
         return 0
     print(f"auvguide backseat: {outcome.status}: {outcome.reason}", file=sys.stderr)
+    if outcome.status == "interrupted":
+        return 128 + (got[0] if got else signal.SIGINT)
     return 1

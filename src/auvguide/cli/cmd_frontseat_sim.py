@@ -1,10 +1,15 @@
-"""``auvguide frontseat-sim``: a simulated Iver frontseat (REMUS 100 stand-in) on a TCP port.
+"""``auvguide frontseat-sim``: a simulated Iver frontseat (REMUS 100 stand-in) on a TCP port or a pseudo-terminal.
 
     auvguide frontseat-sim --listen 127.0.0.1:PORT [--faults SPEC] [--log DIR] [--lockstep] [--time-scale X]
+    auvguide frontseat-sim --pty [--pty-link PATH] [...]
 
 The backseat connects with ``--port socket://127.0.0.1:PORT``. Port 0 picks a free port; with
-``--port-file`` the chosen port is written there once listening. Faults, e.g.
-``--faults latency=0.4,drop=0.05,corrupt=0.1,gps_jump=8,dr_drift=0.03,cut_at=60,cut_for=30,seed=1``.
+``--port-file`` the chosen port is written there once listening. With ``--pty`` the simulator
+creates a pseudo-terminal and prints its slave device (``frontseat-sim: serial device /dev/pts/N``;
+``--port-file`` receives the path, ``--pty-link`` makes a symlink to it); the backseat opens it as
+the vehicle's serial port, ``--port /dev/pts/N``. Faults, e.g.
+``--faults latency=0.4,drop=0.05,corrupt=0.1,gps_jump=8,dr_drift=0.03,cut_at=60,cut_for=30,seed=1``
+(``stall_at=T[,stall_for=S]``: the frontseat stops reading its input).
 """
 
 from __future__ import annotations
@@ -15,10 +20,15 @@ import signal
 
 
 def register(sub) -> None:
-    p = sub.add_parser("frontseat-sim", help="simulated Iver frontseat serving Remote Helm NMEA over TCP",
+    p = sub.add_parser("frontseat-sim",
+                       help="simulated Iver frontseat serving Remote Helm NMEA over TCP or a pseudo-terminal",
                        description=__doc__.split("\n\n", 1)[0])
-    p.add_argument("--listen", required=True, help="HOST:PORT to listen on (127.0.0.1:0 = any free port)")
-    p.add_argument("--port-file", help="write the listening port to this file")
+    where = p.add_mutually_exclusive_group(required=True)
+    where.add_argument("--listen", help="HOST:PORT to listen on (127.0.0.1:0 = any free port)")
+    where.add_argument("--pty", action="store_true",
+                       help="serve on a new pseudo-terminal; its slave device path is printed (POSIX)")
+    p.add_argument("--pty-link", help="with --pty: also create this symlink to the slave device (removed at exit)")
+    p.add_argument("--port-file", help="write the listening port (with --pty: the device path) to this file")
     p.add_argument("--faults", default="", help="fault spec key=value,... (see module docs)")
     p.add_argument("--log", help="log directory for frontseat.csv and frontseat_events.jsonl")
     p.add_argument("--lockstep", action="store_true", help="advance one backseat period per $OSD, answer $ACK,8")
@@ -40,9 +50,16 @@ def run(args) -> int:
     from auvguide.backseat.iver import IverConfig
     from auvguide.core.errors import ConfigError
 
-    host, _, port_s = args.listen.rpartition(":")
-    if not host or not port_s.isdigit():
-        raise ConfigError("--listen", f"must be HOST:PORT, got {args.listen!r}")
+    if args.pty:
+        if os.name != "posix":
+            raise ConfigError("--pty", "pseudo-terminals need a POSIX system")
+        host = port_s = ""
+    else:
+        if args.pty_link:
+            raise ConfigError("--pty-link", "needs --pty")
+        host, _, port_s = args.listen.rpartition(":")
+        if not host or not port_s.isdigit():
+            raise ConfigError("--listen", f"must be HOST:PORT, got {args.listen!r}")
     try:
         lat0, lon0 = (float(v) for v in args.origin.split(","))
     except ValueError:
@@ -64,14 +81,25 @@ def run(args) -> int:
 
     signal.signal(signal.SIGTERM, _term)
 
-    def ready(port: int) -> None:
-        print(f"frontseat-sim: listening on {host}:{port}", flush=True)
+    def _port_file(text: str) -> None:
         if args.port_file:
             tmp = args.port_file + ".tmp"
             with open(tmp, "w") as f:
-                f.write(f"{port}\n")
+                f.write(f"{text}\n")
             os.replace(tmp, args.port_file)
 
-    counts = sim.serve(host, int(port_s), ready=ready)
+    def ready(port: int) -> None:
+        print(f"frontseat-sim: listening on {host}:{port}", flush=True)
+        _port_file(str(port))
+
+    def ready_pty(path: str) -> None:
+        print(f"frontseat-sim: serial device {path}" + (f" (link {args.pty_link})" if args.pty_link else ""),
+              flush=True)
+        _port_file(path)
+
+    if args.pty:
+        counts = sim.serve_pty(ready=ready_pty, link=args.pty_link)
+    else:
+        counts = sim.serve(host, int(port_s), ready=ready)
     print(f"frontseat-sim: t = {sim.t:.1f} s, " + ", ".join(f"{k} {v}" for k, v in counts.items()), flush=True)
     return 0

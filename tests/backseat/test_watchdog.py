@@ -1,0 +1,126 @@
+"""The watchdog's guidance-failed and loop-stalled paths, tripped for real between two processes.
+
+* ``guidance_failed``: a law with a bug (``faulty_law_backseat.py``: the real LOS kernel, failing once
+  the frontseat reports a depth beyond 1 m) on the field mission; lockstep over TCP.
+* ``loop_stalled``: the simulated frontseat on a pseudo-terminal stops reading its input
+  (``stall_at``, as a hung UVC serial task or a line held by flow control). The backseat's
+  sentences back up in the tty buffer until its write blocks (for the link's 1 s write timeout):
+  the monitor thread must trip while the loop is stuck in that write.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from auvguide.analysis.backseat_logs import load_run
+from auvguide.backseat.iver import OMS, parse
+from tests.backseat.conftest import raw_lines, run_backseat, write_mission
+
+FAULTY = [sys.executable, str(Path(__file__).with_name("faulty_law_backseat.py"))]
+
+
+def _motion(rows, pred):
+    return [r for r in rows if pred(r) and r[3].startswith(("$OMS", "$OMP", "$OMSTOP"))]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("law", "action", "detail"), [
+    ("faulty-raise", "stop", "ZeroDivisionError: float division by zero at depth"),
+    ("faulty-nan", "surface", "non-finite command"),
+])
+def test_failing_guidance_trips_at_once_and_takes_the_safe_action(tmp_path, frontseat, law, action, detail):
+    fs = frontseat("--lockstep", "--time-scale", "20")
+    mission = write_mission(tmp_path / "m.toml", law="los", mode="oms", action=f'"{action}"', exit_after_s="3.0")
+    log = tmp_path / "bs"
+    res = run_backseat(fs.url, mission, log, "--lockstep", "--time-scale", "20", "--guidance", law, prog=FAULTY)
+    assert res.returncode == 1, res.stdout + res.stderr
+    assert "watchdog (guidance_failed)" in res.stdout
+    run = load_run(log)
+    trips = run.events_of("watchdog")
+    assert len(trips) == 1
+    trip = trips[0]
+    assert trip["reason"] == "guidance_failed" and trip["action"] == action
+    assert trip["detail"].startswith(detail)
+    c = run.cycles
+    # it tripped on the very tick the frontseat's depth first passed 1 m (the law's bug), not later
+    first_deep = int(c.loc[c["z"] > 1.0, "tick"].min())
+    assert trip["tick"] == first_deep
+    assert c.loc[c["tick"] < first_deep, "watchdog"].max() == 0
+    assert (c.loc[c["tick"] >= first_deep, "watchdog"] == 1).all()
+    assert (c.loc[c["tick"] > first_deep, "state"] == "tripped").all()
+    # no guidance command was formed on or after the trip tick
+    assert c.loc[c["tick"] >= first_deep, "cmd_heading"].isna().all()
+    assert c.loc[c["tick"] < first_deep].tail(10)["cmd_heading"].notna().all()
+    # exited after exit_after_s = 3 s = 15 ticks, saying why
+    end = run.events_of("end")[-1]
+    assert (end["status"], end["reason"]) == ("watchdog", "guidance_failed")
+    assert int(c["tick"].iloc[-1]) == first_deep + 15
+    raw = raw_lines(log)
+    sent = [r for r in raw if r[2] == ">"]
+    before = _motion(sent, lambda r: int(r[1]) < first_deep)
+    after = _motion(sent, lambda r: int(r[1]) >= first_deep)
+    assert before and before[-1][3].startswith("$OMS")
+    if action == "stop":
+        # one $OMSTOP on the trip tick and nothing else; the frontseat obeyed it
+        assert [(int(r[1]), r[3].split("*")[0]) for r in after] == [(first_deep, "$OMSTOP,0")]
+        ev = fs.events()
+        assert [e for e in ev if e["event"] == "omstop"]
+        assert (c.loc[c["tick"] > first_deep + 2, "fs_mode"] == "S").all()
+    else:
+        # $OMS to the surface at zero speed on the trip tick and every tick after it, the last included
+        assert [int(r[1]) for r in after] == list(range(first_deep, first_deep + 16))
+        for r in after:
+            msg = parse(r[3].encode())
+            assert isinstance(msg, OMS) and msg.depth == 0.0 and msg.speed_kn == 0.0
+
+
+@pytest.mark.slow
+def test_stalled_loop_trips_from_the_monitor_while_the_write_is_blocked(tmp_path, frontseat):
+    # The simulator runs lockstep on the backseat's $OSD (its clock follows the backseat, so the stall
+    # starts at a known point of the mission); the backseat is paced by the wall clock at 20x, so its
+    # monitor thread runs. loop_timeout_s = 4 s (0.2 s of wall time), below the 1 s write timeout.
+    # Once stalled the simulator no longer sees $OSD and, after 0.5 s of wall time (10 s here), runs
+    # on its own clock: nav_timeout_s = 20 s keeps that gap in the navigation from tripping first.
+    fs = frontseat("--lockstep", "--time-scale", "20", "--faults", "stall_at=10", pty=True)
+    mission = write_mission(tmp_path / "m.toml", law="afxtlos", mode="oms", loop_timeout_s="4.0",
+                            nav_timeout_s="20.0", exit_after_s="2.0")
+    log = tmp_path / "bs"
+    res = run_backseat(fs.url, mission, log, "--time-scale", "20", "--reconnect-s", "0.2", timeout=120)
+    assert res.returncode == 1, res.stdout + res.stderr
+    assert "watchdog (loop_stalled)" in res.stdout
+    run = load_run(log)
+    trips = run.events_of("watchdog")
+    assert len(trips) == 1
+    trip = trips[0]
+    assert trip["reason"] == "loop_stalled" and trip["action"] == "handback"
+    # it waited for the configured limit (no early trip)...
+    assert trip["stalled_s"] >= 4.0
+    c = run.cycles
+    T = trip["tick"]
+    prev = c.loc[c["tick"] == T - 1].iloc[0]
+    assert trip["t_wall"] - prev["t_wall"] >= 4.0 / 20
+    # ... and acted while the loop was still stuck in tick T's write: the trip is on disk before
+    # that write gave up (its sentences are logged 'x' with a write timeout afterwards)
+    raw = raw_lines(log)
+    failed = [r for r in raw if r[2] == "x" and int(r[1]) == T]
+    assert failed and all(r[4] == "write failed" for r in failed)
+    assert trip["t_wall"] < float(failed[0][0])
+    lost = run.events_of("link_lost")
+    assert lost and lost[0]["detail"] == "Write timeout" and lost[0]["t_wall"] > trip["t_wall"]
+    # the frontseat had stopped reading well before: the stall is what filled the line
+    fs_ev = fs.events()
+    assert [e["transport"] for e in fs_ev if e["event"] == "listen"] == ["pty"]
+    assert [e for e in fs_ev if e["event"] == "input_stall"]
+    # every tick before T completed and was logged; nothing was commanded after the trip
+    assert list(c["tick"]) == list(range(len(c)))
+    assert c.loc[c["tick"] < T, "watchdog"].max() == 0
+    assert (c.loc[c["tick"] > T, "state"] == "tripped").all()
+    assert c.loc[c["tick"] > T, "cmd_heading"].isna().all()
+    assert not _motion(raw, lambda r: int(r[1]) > T and r[2] == ">")
+    assert np.isfinite(c.loc[c["tick"] < T, "cmd_heading"].tail(5)).all()
+    end = run.events_of("end")[-1]
+    assert (end["status"], end["reason"]) == ("watchdog", "loop_stalled")
