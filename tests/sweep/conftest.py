@@ -31,9 +31,9 @@ def write_spec(path: Path, body: str, scenario: str = "scenario.toml", task: str
     return path
 
 
-def cli(*args: str, timeout: float = 120, **kw) -> subprocess.CompletedProcess:
+def cli(*args: str, timeout: float = 120, env_extra: dict | None = None, **kw) -> subprocess.CompletedProcess:
     """``python -m auvguide ARGS`` in a fresh interpreter (headless, no progress bar noise)."""
-    env = {**os.environ, "MPLBACKEND": "Agg"}
+    env = {**os.environ, "MPLBACKEND": "Agg", **(env_extra or {})}
     return subprocess.run([sys.executable, "-m", "auvguide", *args], capture_output=True, text=True,
                           timeout=timeout, env=env, **kw)
 

@@ -91,10 +91,14 @@ def test_dask_cluster_rows_equal_local_rows(tmp_path, dask_cluster, capsys):
         [sweep.random]
         "guidance.mu" = {low = 1.5, high = 3, n = 3}
         """)
+    # Some runs fail (on purpose): both sweeps exit 1 with the same count and first error.
     assert main(["sweep", str(spec), "--out", str(tmp_path / "dask"), "--scheduler", dask_cluster,
-                 "--no-progress"]) == 0
-    assert "on dask cluster tcp://127.0.0.1:" in capsys.readouterr().out
-    assert main(["sweep", str(spec), "--out", str(tmp_path / "local"), "--workers", "2", "--no-progress"]) == 0
+                 "--no-progress"]) == 1
+    captured = capsys.readouterr()
+    assert "on dask cluster tcp://127.0.0.1:" in captured.out
+    dask_error = captured.err.splitlines()[-1]
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "local"), "--workers", "2", "--no-progress"]) == 1
+    assert capsys.readouterr().err.splitlines()[-1].split("; see ")[0] == dask_error.split("; see ")[0]
 
     on_dask = load_results(tmp_path / "dask")
     local = load_results(tmp_path / "local")
@@ -136,7 +140,7 @@ def test_dask_run_timeout_records_the_hung_runs(tmp_path, dask_cluster, capsys):
         "guidance.k1" = [1, 2, 4]
         """)
     assert main(["sweep", str(spec), "--out", str(tmp_path / "out"), "--scheduler", dask_cluster,
-                 "--run-timeout", "1", "--chunksize", "2", "--no-progress"]) == 0
+                 "--run-timeout", "1", "--chunksize", "2", "--no-progress"]) == 1
     captured = capsys.readouterr()
     assert captured.out.startswith("9 runs: 6 ok, 3 failed, 0 skipped (already done), 3 timed out;")
     assert "abandoned threads" in captured.err
@@ -150,7 +154,7 @@ def test_dask_run_timeout_records_the_hung_runs(tmp_path, dask_cluster, capsys):
     assert (ok["status"] == "ok").all() and ok["metric.rmse_cross_track_m"].notna().all()
     local = tmp_path / "local"  # the same rows as the local pool, where the hung process is killed
     assert main(["sweep", str(spec), "--out", str(local), "--workers", "2", "--run-timeout", "1",
-                 "--no-progress"]) == 0
+                 "--no-progress"]) == 1
     drop = ["wall_time_s", "worker"]
     a = df.drop(columns=drop).sort_values("run_id").reset_index(drop=True)
     b = load_results(local).drop(columns=drop).sort_values("run_id").reset_index(drop=True)

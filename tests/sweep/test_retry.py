@@ -44,10 +44,13 @@ def test_retry_failed_reruns_only_the_failed_runs_and_the_newest_row_wins(tmp_pa
         run_sweep(spec, out, executor=InlineExecutor(), retry_failed=True)
     assert info.value.field == "retry_failed"
 
+    # Some runs still fail: exit 1, one line with the count and the first error (in run order).
     assert main(["sweep", str(path), "--out", str(out), "--resume", "--retry-failed", "--run-timeout", "5",
-                 "--workers", "0", "--no-progress"]) == 0
-    assert capsys.readouterr().out.startswith(
-        "6 runs: 2 ok, 2 failed, 2 skipped (already done), 4 failed runs re-run;")
+                 "--workers", "0", "--no-progress"]) == 1
+    captured = capsys.readouterr()
+    assert captured.out.startswith("6 runs: 2 ok, 2 failed, 2 skipped (already done), 4 failed runs re-run;")
+    assert captured.err.splitlines()[-1].startswith(
+        "auvguide: error: 2 of 6 runs failed (first: RuntimeError: synthetic failure: guidance.k1 = 4.0 > 3")
     parts = ResultStore(out).parts()
     assert len(parts) == 2 and parts[0] == ahead  # name order = write order
     every = load_results(out, all_rows=True)
@@ -72,7 +75,8 @@ def test_retry_failed_reruns_only_the_failed_runs_and_the_newest_row_wins(tmp_pa
 
     # Plain --resume skips every run, failed or not; --retry-failed again re-runs only k1 = 4.
     again = run_sweep(spec, out, executor=InlineExecutor(), resume=True)
-    assert (again.skipped, again.executed) == (6, 0)
+    assert (again.skipped, again.executed, again.skipped_failed, again.failed_total) == (6, 0, 2, 2)
+    assert again.first_error.startswith("RuntimeError: synthetic failure: guidance.k1 = 4.0 > 3")
     retry = run_sweep(spec, out, executor=InlineExecutor(), resume=True, retry_failed=True)
     assert (retry.skipped, retry.retried, retry.ok, retry.failed) == (4, 2, 0, 2)
     assert len(load_results(out, all_rows=True)) == 12 and len(load_results(out)) == 6

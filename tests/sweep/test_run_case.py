@@ -15,22 +15,29 @@ pytestmark = pytest.mark.slow
 
 def test_straight_scenario_sweep_on_the_local_pool(tmp_path, capsys):
     spec_path = tmp_path / "spec.toml"
+    # ALOS has no k1: a bad spec, refused before any run (exit 2, one line naming the parameter).
     spec_path.write_text(
         '[sweep]\nscenario = "paper/straight-v1"\nlaws = ["afxtlos", "alos"]\nseeds = 2\n'
+        '[sweep.grid]\n"guidance.k1" = [0.5, 1]\n'
+    )
+    for extra in (["--dry-run"], ["--out", str(tmp_path / "out"), "--workers", "2", "--no-progress"]):
+        assert main(["sweep", str(spec_path), *extra]) == 2
+        (line,) = capsys.readouterr().err.splitlines()
+        assert line.startswith('auvguide: error: sweep.grid["guidance.k1"]: not a parameter of law alos'), line
+        assert "guidance.alos.k1: unknown key" in line
+        assert not (tmp_path / "out").exists()
+    spec_path.write_text(
+        '[sweep]\nscenario = "paper/straight-v1"\nlaws = ["afxtlos"]\nseeds = 2\n'
         '[sweep.grid]\n"guidance.k1" = [0.5, 1]\n'
     )
     spec = load_spec(spec_path)
     assert spec.task == DEFAULT_TASK and spec.scenario == "paper/straight-v1"
     assert main(["sweep", str(spec_path), "--out", str(tmp_path / "out"), "--workers", "2", "--no-progress"]) == 0
-    assert capsys.readouterr().out.startswith("8 runs: 4 ok, 4 failed")
+    assert capsys.readouterr().out.startswith("4 runs: 4 ok, 0 failed")
     df = load_results(tmp_path / "out")
     fx = df[df["law"] == "afxtlos"]
     assert (fx["status"] == "ok").all() and len(fx) == 4
     assert (fx["metric.completed"] == 1.0).all()
-    # ALOS has no k1: each of its runs is recorded with the scenario layer's error, the sweep goes on.
-    al = df[df["law"] == "alos"]
-    assert (al["status"] == "failed").all()
-    assert al["error"].str.startswith("ConfigError: guidance.alos.k1: unknown key").all()
     # The pool's metrics are the task's metrics, bit for bit.
     row = fx[(fx["param.guidance.k1"] == 0.5) & (fx["seed"] == 1)].iloc[0]
     direct = run_case("paper/straight-v1", "afxtlos", {"guidance.k1": 0.5}, 1)

@@ -168,7 +168,7 @@ def test_cli_reports_one_error_line_and_exit_code_2(sweep_files, capsys, tmp_pat
     assert err == ['auvguide: error: sweep.grid["guidance.k1"][1]: must be a number, got \'x\'']
     assert not (tmp_path / "out").exists()
     assert main(["sweep", str(tmp_path / "nope.toml"), "--out", str(tmp_path / "out")]) == 2
-    assert main(["sweep", str(spec('laws = ["a"]\nseeds = 2\n[sweep.grid]\n"g.k" = [1, 2, 3]\n', name="ok.toml")),
+    assert main(["sweep", str(spec('laws = ["a"]\nseeds = 2\n[sweep.grid]\n"guidance.k1" = [1, 2, 3]\n', name="ok.toml")),
                  "--dry-run"]) == 0
     assert capsys.readouterr().out.strip() == "6 runs = 1 laws x 3 parameter sets x 2 seeds"
     assert main(["sweep", "--example"]) == 0

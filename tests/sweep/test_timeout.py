@@ -76,7 +76,7 @@ def test_cli_run_timeout_overrides_the_spec(tmp_path, capsys):
     write_scenario(tmp_path / "scenario.toml", synthetic='hang_above = { "guidance.k1" = 3 }\n')
     path = write_spec(tmp_path / "spec.toml", SPEC.format(timeout="run_timeout_s = 600"))
     assert main(["sweep", str(path), "--out", str(tmp_path / "out"), "--workers", "2", "--run-timeout", "0.5",
-                 "--no-progress"]) == 0
+                 "--no-progress"]) == 1  # 3 runs timed out: the sweep says so and exits 1
     assert capsys.readouterr().out.startswith("9 runs: 6 ok, 3 failed, 0 skipped (already done), 3 timed out;")
     _check_rows(load_spec(path), load_results(tmp_path / "out"), 0.5)
     for bad in ("0", "-1", "nan", "inf"):

@@ -1,12 +1,15 @@
 """``auvguide sweep SPEC --out DIR`` and ``auvguide sweep-report DIR``: Monte-Carlo and gain sweeps.
 
-Exit codes: 0 the sweep ran to the end (failed runs are results, not errors), 1 runtime failure
-(cannot reach the scheduler, directory locked), 2 bad spec or usage, 130 interrupted (SIGINT/SIGTERM;
+Exit codes: 0 every run of the spec ran and is ok; 1 the sweep ran but some runs failed (one line:
+how many, the first error), or it could not run or finish (cannot reach the scheduler, the scheduler
+died mid-sweep, directory locked; the finished runs are on disk and ``--resume`` continues); 2 bad
+spec or usage (one line naming the option or key, before any work); 130 interrupted (SIGINT/SIGTERM;
 the finished runs are on disk, ``--resume`` continues).
 """
 
 from __future__ import annotations
 
+import os
 import signal
 import sys
 
@@ -45,7 +48,16 @@ def register(sub) -> None:
                    help="with --resume: run again the runs whose stored row is failed (the newest row counts)")
     p.add_argument("--run-timeout", type=float, metavar="S",
                    help="record a run still going after S seconds as failed (overrides the spec's run_timeout_s)")
-    p.add_argument("--scheduler", metavar="ADDR", help="run on this Dask scheduler (tcp://HOST:PORT)")
+    p.add_argument("--scheduler", metavar="ADDR",
+                   help="run on this Dask scheduler (tcp://HOST:PORT, or tls://HOST:PORT with the --tls-* options)")
+    p.add_argument("--connect-timeout", type=float, default=10.0, metavar="S",
+                   help="give up connecting to the scheduler (and waiting for a first worker) after S s (default 10)")
+    p.add_argument("--tls-ca-file", metavar="PEM",
+                   help="tls:// scheduler: CA certificate of the cluster (default: the Dask config's "
+                        "distributed.comm.tls.ca-file)")
+    p.add_argument("--tls-cert", metavar="PEM", help="tls:// scheduler: this client's certificate (PEM)")
+    p.add_argument("--tls-key", metavar="PEM",
+                   help="tls:// scheduler: this client's private key (PEM; omit if it is in --tls-cert)")
     p.add_argument("--workers", type=int, metavar="N",
                    help="local worker processes (default: every core; 0 = run in this process)")
     p.add_argument("--chunksize", type=int, metavar="N", help="runs per task sent to a worker (default: auto)")
@@ -107,9 +119,47 @@ def _raise_interrupt(signum, frame):
     raise KeyboardInterrupt
 
 
+def _check_out(out: str) -> None:
+    """DIR must be a directory that is new, empty, or a sweep's (it holds sweep.json)."""
+    from pathlib import Path
+
+    from auvguide.core.errors import ConfigError
+    from auvguide.sweep.store import MANIFEST
+
+    path = Path(out)
+    if path.exists() and not path.is_dir():
+        raise ConfigError("out", f"{path} exists and is not a directory")
+    if path.is_dir() and not (path / MANIFEST).exists() and any(path.iterdir()):
+        raise ConfigError("out", f"{path} is not empty and holds no sweep; choose a new or empty directory")
+    parent = next((q for q in [path, *path.parents] if q.exists()), Path("."))
+    if not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
+        raise ConfigError("out", f"cannot create or write {path}: {parent} is not a writable directory")
+
+
+def _scheduler_options(args):
+    """(security or None) for --scheduler, every option checked (ConfigError) before any connection."""
+    from auvguide.core.errors import ConfigError
+    from auvguide.sweep.executors import make_security, parse_scheduler_address
+
+    tls = {"tls-ca-file": args.tls_ca_file, "tls-cert": args.tls_cert, "tls-key": args.tls_key}
+    given = [k for k, v in tls.items() if v is not None]
+    if args.scheduler is None:
+        if given:
+            raise ConfigError(given[0], "is for a tls:// scheduler; pass --scheduler tls://HOST:PORT")
+        return None
+    scheme, _, _ = parse_scheduler_address(args.scheduler)
+    if not (0 < args.connect_timeout < float("inf")):
+        raise ConfigError("connect-timeout", f"must be > 0 seconds, got {args.connect_timeout!r}")
+    if scheme != "tls":
+        if given:
+            raise ConfigError(given[0], f"is for a tls:// scheduler, not {args.scheduler!r}")
+        return None
+    return make_security(args.tls_ca_file, args.tls_cert, args.tls_key)
+
+
 def run(args) -> int:
     from auvguide.core.errors import ConfigError
-    from auvguide.sweep import load_spec, make_executor, run_sweep
+    from auvguide.sweep.spec import check_parameters, load_spec
 
     if args.example:
         print(EXAMPLE_SPEC, end="")
@@ -124,6 +174,7 @@ def run(args) -> int:
         from auvguide.sweep.spec import check_timeout
 
         check_timeout("run-timeout", args.run_timeout)
+    check_parameters(spec)  # a misspelt parameter is bad input, not 90 failed runs
     if args.dry_run:
         n_sets = len(spec.parameter_sets())
         print(f"{len(runs)} runs = {len(spec.laws)} laws x {n_sets} parameter sets x {len(spec.seeds)} seeds")
@@ -132,12 +183,24 @@ def run(args) -> int:
         raise ConfigError("out", "missing: pass --out DIR")
     if args.workers is not None and args.workers < 0:
         raise ConfigError("workers", f"must be >= 0, got {args.workers}")
-    if args.scheduler and args.workers is not None:
+    if args.scheduler is not None and args.workers is not None:
         raise ConfigError("workers", "--workers is for the local pool; the Dask cluster has its own workers")
+    if args.chunksize is not None and args.chunksize < 1:
+        raise ConfigError("chunksize", f"must be an integer >= 1, got {args.chunksize}")
+    if not (0 < args.flush_interval < float("inf")):
+        raise ConfigError("flush-interval", f"must be > 0 seconds, got {args.flush_interval!r}")
+    security = _scheduler_options(args)
+    _check_out(args.out)
+    if not args.no_progress:
+        _require_tqdm()
+
+    from auvguide.sweep.engine import run_sweep
+    from auvguide.sweep.executors import make_executor
 
     previous = signal.signal(signal.SIGTERM, _raise_interrupt)
     try:
-        with make_executor(args.scheduler, args.workers, spec.task) as executor:
+        with make_executor(args.scheduler, args.workers, spec.task, connect_timeout_s=args.connect_timeout,
+                           security=security) as executor:
             summary = run_sweep(spec, args.out, executor=executor, resume=args.resume,
                                 retry_failed=args.retry_failed, run_timeout_s=args.run_timeout,
                                 chunksize=args.chunksize, flush_interval_s=args.flush_interval,
@@ -149,14 +212,32 @@ def run(args) -> int:
     finally:
         signal.signal(signal.SIGTERM, previous)
     extra = "".join([f", {summary.retried} failed runs re-run" if args.retry_failed else "",
-                     f", {summary.timed_out} timed out" if summary.timed_out else ""])
+                     f", {summary.timed_out} timed out" if summary.timed_out else "",
+                     f", {summary.skipped_failed} of the skipped failed" if summary.skipped_failed else ""])
     print(f"{summary.total} runs: {summary.ok} ok, {summary.failed} failed, {summary.skipped} skipped "
           f"(already done){extra}; {summary.wall_time_s:.1f} s on {summary.executor}; results in {summary.out_dir}/runs")
-    if summary.timed_out and args.scheduler:
+    if summary.timed_out and args.scheduler is not None:
         print(f"auvguide: {summary.timed_out} runs timed out on the Dask cluster; they may still be running in "
               "abandoned threads of the workers named in the `worker` column (restart those workers to stop "
               "them)", file=sys.stderr)
+    if summary.failed_total:
+        first = " ".join(str(summary.first_error).split())  # one line
+        if len(first) > 300:
+            first = first[:297] + "..."
+        print(f"auvguide: error: {summary.failed_total} of {summary.total} runs failed (first: {first}); "
+              f"see {summary.out_dir}/runs, re-run them with --resume --retry-failed", file=sys.stderr)
+        return 1
     return 0
+
+
+def _require_tqdm() -> None:
+    try:
+        import tqdm  # noqa: F401
+    except ImportError:
+        from auvguide.core.errors import ConfigError
+
+        raise ConfigError("sweep", "the progress bar needs the sweep extra: pip install 'auvguide[sweep]' "
+                                   "(or pass --no-progress)") from None
 
 
 def run_report(args) -> int:

@@ -15,6 +15,8 @@ Guarantees:
    isolation, so the run that kills its worker is recorded as failed and the others complete. If no
    call has succeeded yet and three runs in a row lost their worker alone, the executor itself is
    broken (the workers cannot import the task, ...) and the engine raises ``AuvguideError``.
+   If the executor itself is lost (the Dask scheduler died: ``ExecutorLost``), the sweep stops at
+   once with that error; the runs finished so far are flushed and ``resume=True`` continues.
 4. The metrics depend only on (scenario, law, parameters, seed): the executor, the chunking and the
    order of completion change nothing but ``wall_time_s`` and ``worker``.
 5. With a run timeout ``S`` (``spec.run_timeout_s`` or ``run_timeout_s=``), a run still going after
@@ -39,7 +41,7 @@ from pathlib import Path
 from typing import Protocol
 
 from auvguide.core.errors import AuvguideError, ConfigError
-from auvguide.sweep.executors import Executor, LocalExecutor
+from auvguide.sweep.executors import Executor, ExecutorLost, LocalExecutor
 from auvguide.sweep.spec import SweepSpec, check_timeout
 from auvguide.sweep.store import ResultStore, manifest_for
 from auvguide.sweep.worker import BACKSTOP_ERROR, Item, is_timeout, make_record, run_chunk, run_token, timeout_error
@@ -81,6 +83,13 @@ class SweepSummary:
     parts_written: int
     retried: int = 0  # runs executed again because their stored row was failed (retry_failed)
     timed_out: int = 0  # runs recorded as failed by the run timeout (included in failed)
+    skipped_failed: int = 0  # skipped runs (resume) whose stored row is failed
+    first_error: str | None = None  # the error of the first failed run of the spec (this call's or stored)
+
+    @property
+    def failed_total(self) -> int:
+        """Runs of the spec whose newest row in the directory is failed (this call's and skipped)."""
+        return self.failed + self.skipped_failed
 
     @property
     def executed(self) -> int:
@@ -157,15 +166,26 @@ def run_sweep(
         todo: list[Item] = [(r.run_id, r.law, dict(r.params), r.seed) for r in runs if r.run_id not in finished]
         size = chunksize or auto_chunksize(len(todo), executor.workers)
         progress.start(len(todo), len(runs) - len(todo), executor.description)
-        counts = {"ok": 0, "failed": 0, "parts": 0, "timed_out": 0}
+        counts = {"ok": 0, "failed": 0, "parts": 0, "timed_out": 0, "errors": {}}
         if todo:
-            _drive(spec, executor, store, todo, size, flush_interval_s, flush_rows, progress, counts, timeout)
+            try:
+                _drive(spec, executor, store, todo, size, flush_interval_s, flush_rows, progress, counts, timeout)
+            except ExecutorLost as exc:
+                kept = len(runs) - len(todo) + counts["ok"] + counts["failed"]
+                raise ExecutorLost(f"{exc}; the sweep stopped: {kept} of {len(runs)} runs are in "
+                                   f"{store.runs_dir}, continue with --resume") from None
         completed = True
+        # The first failure in the spec's run order: this call's, or one stored and skipped.
+        ids = {r.run_id for r in runs}
+        stored = {rid: e for rid, e in (store.latest_errors() if resume else {}).items()
+                  if rid in finished and rid in ids}
+        errors = {**stored, **counts["errors"]}
+        first = next((errors[r.run_id] for r in runs if r.run_id in errors), None)
         return SweepSummary(
             out_dir=store.root, total=len(runs), skipped=len(runs) - len(todo), ok=counts["ok"],
             failed=counts["failed"], wall_time_s=time.perf_counter() - t0, executor=executor.description,
             chunksize=size, parts_written=counts["parts"], retried=sum(item[0] in retry for item in todo),
-            timed_out=counts["timed_out"],
+            timed_out=counts["timed_out"], skipped_failed=len(stored), first_error=first,
         )
     finally:
         progress.close()
@@ -222,6 +242,7 @@ def _drive(spec, executor, store, todo, size, flush_interval_s, flush_rows, prog
         counts["ok"] += len(records) - n_failed
         counts["failed"] += n_failed
         counts["timed_out"] += sum(is_timeout(r["error"], run_timeout_s) for r in records)
+        counts["errors"].update((r["run_id"], r["error"] or "failed") for r in records if r["status"] == "failed")
         buffer.extend(records)
         progress.advance(len(records), n_failed)
 
@@ -234,6 +255,8 @@ def _drive(spec, executor, store, todo, size, flush_interval_s, flush_rows, prog
                 while queue and len(in_flight) < window:
                     submit(queue.popleft(), False)
             done, _ = executor.wait(in_flight, timeout=poll_s)
+            if not done:
+                executor.check()  # ExecutorLost: the scheduler is gone (no call may ever finish)
             if kill:
                 for token, worker, ran_s in executor.kill_overdue(run_timeout_s):
                     item = by_token.get(token)
@@ -244,6 +267,8 @@ def _drive(spec, executor, store, todo, size, flush_interval_s, flush_rows, prog
                 chunk = call.chunk
                 try:
                     records = executor.result(handle)
+                except ExecutorLost:  # the cluster is gone: no run is to blame (run_sweep says so)
+                    raise
                 except Exception as exc:  # noqa: BLE001 - a lost call; decide per run below
                     if kill and executor.killed(handle):
                         # Lost to a timeout kill: record the overdue run, run the others again.

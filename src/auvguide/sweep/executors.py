@@ -9,7 +9,9 @@ Contract of an executor (the engine relies on nothing else):
    ``timeout`` seconds (then ``done`` may be empty). It never raises for a failed handle.
 4. ``result(handle)`` returns the value or raises the error of the call. An executor that lost its
    workers (a pool process died) recovers by itself on the next ``submit``. It raises
-   :class:`~auvguide.core.errors.AuvguideError` only when it cannot go on at all (cluster gone).
+   :class:`ExecutorLost` (an :class:`~auvguide.core.errors.AuvguideError`) only when it cannot go
+   on at all (the connection to the Dask scheduler is lost); ``check()`` raises it too, and the
+   engine calls it while it waits. The engine then stops the sweep and keeps what finished.
 5. ``close(cancel=False)`` releases everything it started (never a cluster it only connected to);
    with ``cancel`` it drops queued work. Executors are context managers.
 6. ``cancel(handle)`` gives up a call, as far as the executor can (a running call may go on);
@@ -29,6 +31,7 @@ from __future__ import annotations
 import concurrent.futures as cf
 import multiprocessing as mp
 import os
+import re
 import signal
 import time
 from typing import Any, Callable, Iterable
@@ -84,6 +87,9 @@ class Executor:
 
     def kill_overdue(self, timeout_s: float) -> list[tuple[int, str, float]]:
         return []
+
+    def check(self) -> None:
+        """Raise :class:`ExecutorLost` if the executor cannot go on (contract 4)."""
 
     def killed(self, handle) -> bool:
         return False
@@ -208,11 +214,166 @@ class InlineExecutor(Executor):
 
 
 
-class DaskExecutor(Executor):
-    """Runs on an existing Dask distributed cluster (``tcp://HOST:PORT``); needs ``dask[distributed]``.
+class ExecutorLost(AuvguideError):
+    """The executor cannot go on at all (the Dask scheduler is gone): the sweep stops, resumable."""
 
-    ``workers`` is the cluster's total thread count when connecting (waiting up to
-    ``connect_timeout_s`` for a first worker). Closing disconnects; the cluster keeps running.
+
+#: Address schemes of a Dask scheduler that ``auvguide sweep`` accepts.
+SCHEDULER_SCHEMES = ("tcp", "tls")
+_HOSTNAME = re.compile(r"^(?=.{1,253}$)[A-Za-z0-9]([A-Za-z0-9\-]{0,61}[A-Za-z0-9])?(\.[A-Za-z0-9]([A-Za-z0-9\-]{0,61}[A-Za-z0-9])?)*$")
+
+
+def parse_scheduler_address(address: Any, fieldname: str = "scheduler") -> tuple[str, str, int]:
+    """``(scheme, host, port)`` of ``tcp://HOST:PORT`` or ``tls://HOST:PORT`` (``[v6]`` hosts too).
+
+    A ``HOST:PORT`` without a scheme means ``tcp://``. Anything that cannot be a scheduler address
+    raises :class:`ConfigError` naming ``fieldname``; nothing is resolved or opened here.
+    """
+    import ipaddress
+
+    expected = "expected tcp://HOST:PORT or tls://HOST:PORT"
+    if not isinstance(address, str) or not address.strip():
+        raise ConfigError(fieldname, f"must be a Dask scheduler address, got {address!r} ({expected})")
+    text = address.strip()
+    scheme, sep, rest = text.partition("://")
+    if not sep:
+        scheme, rest = "tcp", text
+    if scheme not in SCHEDULER_SCHEMES:
+        raise ConfigError(fieldname, f"unsupported scheme {scheme!r} in {address!r} ({expected})")
+    if rest.startswith("["):
+        host, bracket, tail = rest[1:].partition("]")
+        if not bracket or not tail.startswith(":"):
+            raise ConfigError(fieldname, f"{address!r} is not a scheduler address ({expected})")
+        port_text = tail[1:]
+        try:
+            ipaddress.IPv6Address(host)
+        except ValueError:
+            raise ConfigError(fieldname, f"{host!r} in {address!r} is not an IPv6 address") from None
+    else:
+        host, colon, port_text = rest.rpartition(":")
+        if not colon or not host:
+            raise ConfigError(fieldname, f"{address!r} is not a scheduler address: no port ({expected})")
+        if not _HOSTNAME.match(host):
+            raise ConfigError(fieldname, f"{host!r} in {address!r} is not a host name or IP address")
+    if not port_text.isdigit() or not 1 <= int(port_text) <= 65535:
+        raise ConfigError(fieldname, f"port {port_text!r} in {address!r} must be an integer in 1..65535")
+    return scheme, host, int(port_text)
+
+
+def _probe(scheme: str, host: str, port: int, timeout_s: float, security) -> None:
+    """Open a TCP connection (and, for tls, complete the TLS handshake) to fail fast and clearly.
+
+    Raises :class:`AuvguideError` with the OS / TLS reason (refused, unknown host, time-out,
+    certificate not trusted).
+    """
+    import socket
+    import ssl
+
+    address = f"{scheme}://{host}:{port}"
+    ctx = None
+    if scheme == "tls":
+        try:
+            ctx = security.get_connection_args("client")["ssl_context"]
+        except (ssl.SSLError, OSError, ValueError) as exc:  # a PEM file that is no certificate or key
+            raise ConfigError("tls-cert", f"cannot load the TLS files: {getattr(exc, 'reason', None) or exc}") from None
+        if ctx is None:
+            raise ConfigError("tls-cert", "a tls:// scheduler needs this client's certificate and key")
+    try:
+        sock = socket.create_connection((host, port), timeout=timeout_s)
+    except socket.gaierror as exc:
+        raise AuvguideError(f"cannot connect to the Dask scheduler at {address}: cannot resolve {host!r} "
+                            f"({exc.strerror or exc})") from None
+    except (TimeoutError, socket.timeout):
+        raise AuvguideError(f"cannot connect to the Dask scheduler at {address}: no answer within "
+                            f"{timeout_s:g} s") from None
+    except OSError as exc:
+        raise AuvguideError(f"cannot connect to the Dask scheduler at {address}: "
+                            f"{exc.strerror or exc}") from None
+    try:
+        if ctx is not None:
+            try:
+                with ctx.wrap_socket(sock, server_hostname=host if ctx.check_hostname else None):
+                    pass
+            except (ssl.SSLError, OSError) as exc:
+                raise AuvguideError(f"TLS handshake with the Dask scheduler at {address} failed: "
+                                    f"{getattr(exc, 'reason', None) or exc}") from None
+    finally:
+        sock.close()
+
+
+def _client_class(start_timeout_s: float):
+    """``distributed.Client`` whose start gives up after ``start_timeout_s`` (a server that accepts
+    the connection and never answers would hold it for ever) and, when its start fails, closes at
+    once (its ``__del__`` would wait twice the connect time-out and print a traceback at exit)."""
+    from contextlib import suppress
+
+    from distributed import Client
+
+    class _Client(Client):
+        def start(self, **kwargs):
+            try:
+                super().start(callback_timeout=start_timeout_s, **kwargs)
+            except BaseException:
+                with suppress(Exception):
+                    self.close(timeout=1)
+                self.status = "closed"
+                with suppress(Exception):
+                    self._loop_runner.stop()
+                raise
+
+    return _Client
+
+
+def make_security(tls_ca_file=None, tls_cert=None, tls_key=None):
+    """A ``distributed.security.Security`` for a ``tls://`` scheduler, from the three files (PEM).
+
+    A file not given comes from Dask's own configuration (``distributed.comm.tls.ca-file``,
+    ``distributed.comm.tls.client.cert`` / ``.key``, e.g. in ``~/.config/dask/distributed.yaml``).
+    Dask's TLS is mutual: the client needs a certificate signed by a CA the scheduler trusts, and
+    trusts the scheduler's certificate through the CA file. Files are checked here (ConfigError
+    naming the option): each must exist, be readable and PEM; a key needs a certificate.
+    """
+    for option, path in (("tls-ca-file", tls_ca_file), ("tls-cert", tls_cert), ("tls-key", tls_key)):
+        if path is None:
+            continue
+        try:
+            with open(path, "rb") as fh:
+                head = fh.read(4096)
+        except OSError as exc:
+            raise ConfigError(option, f"cannot read {path}: {exc.strerror or exc}") from None
+        if b"-----BEGIN " not in head:
+            raise ConfigError(option, f"{path} is not a PEM file")
+    if tls_key is not None and tls_cert is None:
+        raise ConfigError("tls-key", "needs --tls-cert (the certificate of that key)")
+    try:
+        from distributed.security import Security
+    except ImportError:
+        raise ConfigError("scheduler", "needs the sweep extra: pip install 'auvguide[sweep]'") from None
+    config = Security()  # Dask's configuration (distributed.comm.tls.*)
+    ca_file = tls_ca_file or config.tls_ca_file
+    cert, key = (tls_cert, tls_key) if tls_cert is not None else (config.tls_client_cert, config.tls_client_key)
+    if not ca_file:
+        raise ConfigError("tls-ca-file", "a tls:// scheduler needs the cluster's CA certificate "
+                                         "(--tls-ca-file, or distributed.comm.tls.ca-file in the Dask config)")
+    if not cert:
+        raise ConfigError("tls-cert", "a tls:// scheduler needs this client's certificate, Dask's TLS is mutual "
+                                      "(--tls-cert/--tls-key, or distributed.comm.tls.client.cert in the Dask config)")
+    return Security(tls_ca_file=ca_file, tls_client_cert=cert, tls_client_key=key, require_encryption=True)
+
+
+class DaskExecutor(Executor):
+    """Runs on an existing Dask distributed cluster (``tcp://HOST:PORT`` or ``tls://HOST:PORT``);
+    needs ``dask[distributed]`` (the ``sweep`` extra).
+
+    The address is checked first (:func:`parse_scheduler_address`, ConfigError), then a plain TCP
+    connection (and TLS handshake) is tried, so an unreachable scheduler fails within
+    ``connect_timeout_s`` with the OS reason. ``security`` (a ``distributed.security.Security``,
+    see :func:`make_security`) is needed for ``tls://``. ``workers`` is the cluster's total thread
+    count when connecting (waiting up to ``connect_timeout_s`` for a first worker). Closing
+    disconnects; the cluster keeps running.
+
+    When the connection to the scheduler is lost (the scheduler died), :meth:`result` and
+    :meth:`check` raise :class:`ExecutorLost`: the engine stops the sweep, keeps what finished.
 
     It cannot kill a run (contract 7): a run over its timeout is given up by a watchdog thread in
     the worker and keeps running there in its abandoned thread until it ends or the worker
@@ -220,28 +381,45 @@ class DaskExecutor(Executor):
     gives it up as stuck.
     """
 
-    def __init__(self, address: str, connect_timeout_s: float = 30.0, call_grace_s: float = DEFAULT_CALL_GRACE_S):
+    def __init__(self, address: str, connect_timeout_s: float = 10.0, call_grace_s: float = DEFAULT_CALL_GRACE_S,
+                 security=None):
         if isinstance(call_grace_s, bool) or not isinstance(call_grace_s, (int, float)) or not call_grace_s >= 0:
             raise ConfigError("call_grace_s", f"must be a number >= 0, got {call_grace_s!r}")
+        if (isinstance(connect_timeout_s, bool) or not isinstance(connect_timeout_s, (int, float))
+                or not 0 < connect_timeout_s < float("inf")):
+            raise ConfigError("connect_timeout_s", f"must be a number > 0, got {connect_timeout_s!r}")
+        scheme, host, port = parse_scheduler_address(address)
         self.call_grace_s = float(call_grace_s)
         try:
-            from distributed import Client
+            import distributed  # noqa: F401
         except ImportError:
-            raise AuvguideError("--scheduler needs dask[distributed]: pip install 'auvguide[dask]'") from None
+            raise ConfigError("scheduler", "needs the sweep extra: pip install 'auvguide[sweep]'") from None
+        if scheme == "tls" and security is None:
+            security = make_security()
+        if scheme == "tcp" and security is not None and getattr(security, "require_encryption", False):
+            raise ConfigError("scheduler", f"{address!r} is tcp:// but TLS options were given; use tls://")
+        address = f"{scheme}://[{host}]:{port}" if ":" in host else f"{scheme}://{host}:{port}"
+        _probe(scheme, host, port, connect_timeout_s, security)
         try:
-            self.client = Client(address, timeout=connect_timeout_s, set_as_default=False)
-        except (OSError, TimeoutError) as exc:
-            raise AuvguideError(f"cannot connect to the Dask scheduler at {address}: {exc}") from None
+            self.client = _client_class(connect_timeout_s + 1.0)(address, timeout=connect_timeout_s, set_as_default=False,
+                                                             **({"security": security} if security is not None else {}))
+        except Exception as exc:  # noqa: BLE001 - a server that is not a Dask scheduler, TLS refused, ...
+            text = str(exc).splitlines()[0] if str(exc) else ""
+            raise AuvguideError(f"no Dask scheduler answered at {address} (something accepted the connection; "
+                                f"is it a Dask scheduler, and is the scheme tcp:// or tls:// right?): "
+                                f"{type(exc).__name__}{': ' + text[:200] if text else ''}") from None
         try:
             self.client.wait_for_workers(1, timeout=connect_timeout_s)
-        except (TimeoutError, OSError) as exc:
-            self.client.close()
-            raise AuvguideError(f"the Dask cluster at {address} has no workers: {exc}") from None
+        except Exception as exc:  # noqa: BLE001 - TimeoutError, OSError, a closed client
+            self._close_quietly()
+            raise AuvguideError(f"the Dask cluster at {address} has no workers (waited {connect_timeout_s:g} s): "
+                                f"{type(exc).__name__}") from None
         self.workers = max(1, sum(self.client.nthreads().values()))
         self.address = address
         self.description = f"dask cluster {address} ({self.workers} worker threads)"
 
     def submit(self, fn, *args):
+        self.check()
         # Bridge to a concurrent.futures.Future, so waiting needs no default Dask client.
         dask_future = self.client.submit(fn, *args, pure=False)
         bridge: cf.Future = cf.Future()
@@ -275,26 +453,50 @@ class DaskExecutor(Executor):
             return None
         return next((worker for worker, keys in processing.items() if key in keys), None)
 
+    def _lost(self, why: str = "") -> ExecutorLost:
+        # From here on the client only logs its failing reconnection (tracebacks on stderr) while it
+        # closes: the ExecutorLost message says what happened, once.
+        import logging
+
+        for name in ["distributed", *logging.root.manager.loggerDict]:
+            if name == "distributed" or name.startswith("distributed."):
+                logging.getLogger(name).setLevel(logging.CRITICAL + 1)
+        return ExecutorLost(f"lost the connection to the Dask scheduler at {self.address} "
+                            f"({why or 'client ' + str(self.client.status)})")
+
+    def check(self) -> None:
+        """Raise :class:`ExecutorLost` if the client is no longer connected to the scheduler."""
+        if str(self.client.status) not in ("running", "Status.running"):
+            raise self._lost()
+
     def result(self, handle):
         try:
             return handle.result()
-        except Exception:
-            if self.client.status not in ("running", "connecting"):
-                raise AuvguideError(f"lost the Dask scheduler at {self.address} (client {self.client.status})") from None
+        except Exception as exc:
+            if "scheduler-connection-lost" in str(exc):
+                raise self._lost("scheduler-connection-lost") from None
+            self.check()
             raise
+
+    def _close_quietly(self) -> None:
+        from contextlib import suppress
+
+        with suppress(Exception):  # a scheduler that is gone: do not wait twice the connect time-out
+            self.client.close(timeout=2)
 
     def close(self, cancel: bool = False) -> None:
         # Closing the client releases its futures: the scheduler forgets queued work either way.
-        self.client.close()
+        self._close_quietly()
 
 
-def make_executor(scheduler: str | None = None, workers: int | None = None, task: str | None = None) -> Executor:
+def make_executor(scheduler: str | None = None, workers: int | None = None, task: str | None = None,
+                  *, connect_timeout_s: float = 10.0, security=None) -> Executor:
     """The CLI's choice: Dask if ``scheduler`` is given, else ``workers`` local processes (0 = inline).
 
     ``task`` (``"module:function"``) lets the local pool preload the task's module.
     """
-    if scheduler:
-        return DaskExecutor(scheduler)
+    if scheduler is not None:
+        return DaskExecutor(scheduler, connect_timeout_s=connect_timeout_s, security=security)
     if workers == 0:
         return InlineExecutor()
     return LocalExecutor(workers, preload=[task.split(":")[0]] if task else ())

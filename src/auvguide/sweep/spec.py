@@ -409,6 +409,76 @@ def parse_spec(doc: Mapping[str, Any], base_dir: str | Path = ".") -> SweepSpec:
     return spec
 
 
+def _default_check(scenario: Any, law: str, overrides: Mapping[str, float]) -> None:
+    """The default task's own validation: the scenario with the overrides, for ``law`` (no run)."""
+    from auvguide.scenarios.runner import prepare_case
+
+    prepare_case(scenario, law, overrides)
+
+
+def task_checker(task: str) -> Callable[[Any, str, Mapping[str, float]], None] | None:
+    """How to validate overrides for ``task`` without running it: ``check(scenario, law, overrides)``
+    raising :class:`ConfigError`. The default task checks against the scenario (every key must exist,
+    every gain of the law must be valid); another task can offer one as the attribute
+    ``check_overrides`` of its function. None if the task has none."""
+    if task == DEFAULT_TASK:
+        return _default_check
+    check = getattr(resolve_task(task), "check_overrides", None)
+    return check if callable(check) else None
+
+
+def _values(spec: SweepSpec, name: str) -> list[tuple[str, float]]:
+    """(spec field, value) of every value a parameter takes (a random range: both ends)."""
+    if name in spec.grid:
+        return [(f"{_pfield('grid', name)}[{i}]", v) for i, v in enumerate(spec.grid[name])]
+    if name in spec.random:
+        r = spec.random[name]
+        return [(f"{_pfield('random', name)}.low", r.low), (f"{_pfield('random', name)}.high", r.high)]
+    return [(_pfield("fixed", name), spec.fixed[name])]
+
+
+def check_parameters(spec: SweepSpec) -> int:
+    """Validate the spec's parameter names and values against its task, before any run.
+
+    For every law of the spec, each parameter is applied alone with each of its values (grid
+    values, both ends of a random range, the fixed value) through :func:`task_checker`; a
+    ``guidance.<law>.<param>`` name is checked against that law. A misspelt or foreign name, or a
+    value the task refuses, raises :class:`ConfigError` naming the spec field. Returns the number of
+    checks made (0 when the task offers no check).
+    """
+    check = task_checker(spec.task)
+    if check is None:
+        return 0
+    n = 0
+    for name in spec.param_names:
+        table = "grid" if name in spec.grid else "random" if name in spec.random else "fixed"
+        parts = name.split(".")
+        laws = spec.laws
+        if len(parts) == 3 and parts[0] == "guidance":
+            if spec.task == DEFAULT_TASK:
+                from auvguide.guidance import get_law
+
+                try:
+                    get_law(parts[1])
+                except ConfigError as exc:
+                    raise ConfigError(_pfield(table, name), str(exc).split(": ", 1)[1]) from None
+            laws = (parts[1],)
+        for law in laws:
+            for i, (fieldname, value) in enumerate(_values(spec, name)):
+                try:
+                    check(spec.scenario, law, {name: value})
+                except ConfigError as exc:
+                    if i == 0 and "unknown key" in str(exc):
+                        hint = ("; guidance.<law>.<param> names the parameter of one law"
+                                if spec.task == DEFAULT_TASK and len(spec.laws) > 1 and len(parts) == 2
+                                and parts[0] == "guidance" else "")
+                        raise ConfigError(_pfield(table, name),
+                                          f"not a parameter of law {law} in this scenario ({exc}){hint}") from None
+                    raise ConfigError(fieldname, f"{value!r} is refused for law {law} ({exc})") from None
+                n += 1
+    return n
+
+
 def _check_laws(laws: tuple[str, ...]) -> None:
     from auvguide.guidance import get_law
 

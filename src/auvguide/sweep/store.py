@@ -111,6 +111,17 @@ class ResultStore:
             latest.update(zip(t.column("run_id").to_pylist(), t.column("status").to_pylist()))
         return latest
 
+    def latest_errors(self) -> dict[str, str]:
+        """Run id -> error text, for the runs whose newest row is ``failed`` (in write order)."""
+        latest: dict[str, str | None] = {}
+        for p in self.parts():
+            t = pq.read_table(p, columns=["run_id", "status", "error"])
+            for rid, status, error in zip(t.column("run_id").to_pylist(), t.column("status").to_pylist(),
+                                          t.column("error").to_pylist()):
+                latest.pop(rid, None)  # re-insert: dict order is the order of the newest rows
+                latest[rid] = (error or "failed") if status != "ok" else None
+        return {rid: e for rid, e in latest.items() if e is not None}
+
     def _session_stamp(self) -> str:
         """Unique per store object (UTC time, pid, random tag), so a later session never overwrites a
         part, and later than every part already there, so name order is write order even if the clock

@@ -9,7 +9,8 @@ initial errors, the constant crab angles and the measurement noise come from
 
 Overrides read (defaults in brackets): ``guidance.k1`` [1], ``guidance.k2`` [k1], ``guidance.mu`` [2],
 ``guidance.Delta_h`` [20 m], ``guidance.Delta_v`` [Delta_h], ``guidance.gamma_h`` [0.002],
-``guidance.gamma_v`` [gamma_h]. Other overrides are accepted and ignored.
+``guidance.gamma_v`` [gamma_h]. Other overrides are accepted and ignored by a run;
+``synthetic_case.check_overrides`` (what ``auvguide sweep`` checks before any run) refuses them.
 
 A scenario given as a table may carry a ``[synthetic]`` table to steer the task::
 
@@ -136,3 +137,20 @@ def synthetic_case(scenario: Any, law: str, overrides: Mapping[str, float], seed
         "completed": 1.0 if completed else 0.0,
         "t_complete_s": steps * _DT if completed else math.nan,
     }
+
+
+#: The overrides :func:`synthetic_case` reads.
+PARAMETERS = tuple(f"guidance.{p}" for p in ("k1", "k2", "mu", "Delta_h", "Delta_v", "gamma_h", "gamma_v"))
+
+
+def check_overrides(scenario: Any, law: str, overrides: Mapping[str, float]) -> None:
+    """ConfigError for an override :func:`synthetic_case` does not read, or a bad ``[synthetic]`` key."""
+    _options(scenario)
+    for name, value in overrides.items():
+        if name not in PARAMETERS:
+            raise ConfigError(name, f"unknown key; the synthetic task reads {', '.join(PARAMETERS)}")
+        if not math.isfinite(float(value)):
+            raise ConfigError(name, f"must be finite, got {value!r}")
+
+
+synthetic_case.check_overrides = check_overrides
