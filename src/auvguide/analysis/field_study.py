@@ -39,7 +39,7 @@ import signal
 import subprocess
 import sys
 import time
-import tomllib
+from auvguide._compat import tomllib
 from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass

@@ -8,7 +8,7 @@ is the complete file with the paper's field gains (Table "Setups ... in field te
 from __future__ import annotations
 
 import math
-import tomllib
+from auvguide._compat import tomllib
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any, Mapping

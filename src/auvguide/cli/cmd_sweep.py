@@ -236,8 +236,8 @@ def _require_tqdm() -> None:
     except ImportError:
         from auvguide.core.errors import ConfigError
 
-        raise ConfigError("sweep", "the progress bar needs the sweep extra: pip install 'auvguide[sweep]' "
-                                   "(or pass --no-progress)") from None
+        raise ConfigError("sweep", "the progress bar needs the 'sweep' extra (no module named 'tqdm'): "
+                                   "pip install 'auvguide[sweep]', or pass --no-progress") from None
 
 
 def run_report(args) -> int:

@@ -46,6 +46,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("auvguide: interrupted", file=sys.stderr)
         return 130
+    except ImportError as exc:  # a module of an optional extra that is not installed
+        from auvguide.extras import missing_extra
+
+        message = missing_extra(exc, args.command)
+        if message is None:
+            raise
+        print(f"auvguide: error: {message}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -3,7 +3,7 @@ choice gets a new id. Files live in ``scenarios/catalogue/*.toml`` inside the pa
 
 from __future__ import annotations
 
-import tomllib
+from auvguide._compat import tomllib
 from importlib import resources
 from pathlib import Path
 from typing import Any

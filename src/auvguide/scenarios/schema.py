@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import difflib
 import math
-import tomllib
+from auvguide._compat import tomllib
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from types import MappingProxyType

@@ -348,7 +348,8 @@ def make_security(tls_ca_file=None, tls_cert=None, tls_key=None):
     try:
         from distributed.security import Security
     except ImportError:
-        raise ConfigError("scheduler", "needs the sweep extra: pip install 'auvguide[sweep]'") from None
+        raise ConfigError("scheduler", "needs the 'sweep' extra (no module named 'distributed'): "
+                                           "pip install 'auvguide[sweep]'") from None
     config = Security()  # Dask's configuration (distributed.comm.tls.*)
     ca_file = tls_ca_file or config.tls_ca_file
     cert, key = (tls_cert, tls_key) if tls_cert is not None else (config.tls_client_cert, config.tls_client_key)
@@ -393,7 +394,8 @@ class DaskExecutor(Executor):
         try:
             import distributed  # noqa: F401
         except ImportError:
-            raise ConfigError("scheduler", "needs the sweep extra: pip install 'auvguide[sweep]'") from None
+            raise ConfigError("scheduler", "needs the 'sweep' extra (no module named 'distributed'): "
+                                           "pip install 'auvguide[sweep]'") from None
         if scheme == "tls" and security is None:
             security = make_security()
         if scheme == "tcp" and security is not None and getattr(security, "require_encryption", False):

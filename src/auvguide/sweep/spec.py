@@ -38,7 +38,7 @@ import itertools
 import json
 import math
 import re
-import tomllib
+from auvguide._compat import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
