@@ -44,7 +44,7 @@ class Cluster:
     certificates signed by its CA.
     """
 
-    def __init__(self, tmp: Path, n_workers: int = 1, tls: "Certificates | None" = None, timeout_s: float = 90):
+    def __init__(self, tmp: Path, n_workers: int = 1, tls: "CertFiles | None" = None, timeout_s: float = 90):
         self.dir = tmp
         self.logs = tmp / "dask-logs"
         self.logs.mkdir(parents=True, exist_ok=True)
@@ -96,7 +96,22 @@ class Cluster:
         stop(self.procs)
 
 
-class Certificates:
+class CertFiles:
+    """The PEM files of a TLS cluster: the CA, and a certificate and key per role."""
+
+    def __init__(self, ca, server_cert, server_key, worker_cert, worker_key, client_cert, client_key):
+        self.ca, self.server_cert, self.server_key = Path(ca), Path(server_cert), Path(server_key)
+        self.worker_cert, self.worker_key = Path(worker_cert), Path(worker_key)
+        self.client_cert, self.client_key = Path(client_cert), Path(client_key)
+
+    def client_security(self):
+        from distributed.security import Security
+
+        return Security(tls_ca_file=str(self.ca), tls_client_cert=str(self.client_cert),
+                        tls_client_key=str(self.client_key), require_encryption=True)
+
+
+class Certificates(CertFiles):
     """A CA and certificates for 127.0.0.1 (scheduler, worker, client), PEM files in ``tmp``; and
     ``other_ca``, a CA that signed none of them."""
 
@@ -147,13 +162,6 @@ class Certificates:
                     .sign(ca_key, hashes.SHA256()))
             setattr(self, f"{role}_cert", write(tmp / f"{role}.pem", cert))
             setattr(self, f"{role}_key", write(tmp / f"{role}.key", key))
-
-    def client_security(self):
-        from distributed.security import Security
-
-        return Security(tls_ca_file=str(self.ca), tls_client_cert=str(self.client_cert),
-                        tls_client_key=str(self.client_key), require_encryption=True)
-
 
 class SilentServer:
     """A TCP server on 127.0.0.1 that accepts connections and never answers (not a Dask scheduler)."""

@@ -6,17 +6,19 @@ certificates. Every cluster is real (``dask scheduler`` / ``dask worker`` proces
 from __future__ import annotations
 
 import os
+import shutil
 import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pandas as pd
 import pytest
 
 from auvguide.cli.main import main
 from auvguide.sweep import load_results
-from tests.sweep.cluster import Certificates, Cluster, SilentServer, free_port
+from tests.sweep.cluster import CertFiles, Certificates, Cluster, SilentServer, free_port
 from tests.sweep.conftest import cli, write_scenario, write_spec
 
 distributed = pytest.importorskip("distributed")
@@ -247,3 +249,31 @@ def test_tls_refusals_are_one_line(tmp_path, spec_file, tls_cluster, capsys, cas
     if case == "untrusted CA":
         assert "TLS handshake" in line and "CERTIFICATE_VERIFY_FAILED" in line.upper(), line
     assert not (tmp_path / "out" / "runs").exists()
+
+
+DOCS = Path(__file__).resolve().parents[2] / "docs" / "sweep.md"
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(shutil.which("openssl") is None, reason="needs the openssl command")
+def test_the_documented_certificate_recipe_makes_a_working_tls_cluster(tmp_path, spec_file):
+    # The recipe of docs/sweep.md, run as written; its files then secure a real scheduler and worker.
+    recipe = DOCS.read_text(encoding="utf-8").split("<!-- tls-certificates -->", 1)[1]
+    recipe = recipe.split("```bash\n", 1)[1].split("```", 1)[0]
+    certs_dir = tmp_path / "certs"
+    certs_dir.mkdir()
+    r = subprocess.run(["bash", "-euo", "pipefail", "-c", recipe], cwd=certs_dir, capture_output=True, text=True,
+                       timeout=60)
+    assert r.returncode == 0, r.stderr
+    c = certs_dir
+    files = CertFiles(c / "ca.pem", c / "scheduler.pem", c / "scheduler.key", c / "worker.pem", c / "worker.key",
+                      c / "client.pem", c / "client.key")
+    cluster = Cluster(tmp_path / "cluster", n_workers=1, tls=files)
+    try:
+        r = cli("sweep", str(spec_file), "--out", str(tmp_path / "out"), "--scheduler", cluster.address,
+                "--tls-ca-file", str(c / "ca.pem"), "--tls-cert", str(c / "client.pem"),
+                "--tls-key", str(c / "client.key"), "--no-progress")
+    finally:
+        cluster.stop()
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.startswith("8 runs: 8 ok, 0 failed") and f"on dask cluster {cluster.address}" in r.stdout
