@@ -135,3 +135,37 @@ def test_a_task_without_a_check_is_not_checked(tmp_path):
     spec = load_spec(write_spec(tmp_path / "spec.toml", 'laws = ["alos"]\n[sweep.fixed]\n"any.thing" = 1\n',
                                 task="auvguide.sweep.testing:_sig"))
     assert check_parameters(spec) == 0
+
+
+@pytest.mark.parametrize("extra, option", [
+    (["--scheduler", "notaurl"], "scheduler"),
+    (["--scheduler", "tcp://127.0.0.1:8786", "--workers", "2"], "workers"),
+    (["--chunksize", "0"], "chunksize"),
+    (["--flush-interval", "nan"], "flush-interval"),
+    (["--out", "SPEC"], "out"),
+])
+def test_dry_run_checks_the_options_too(tmp_path, capsys, extra, option):
+    write_scenario(tmp_path / "scenario.toml")
+    spec = write_spec(tmp_path / "spec.toml", 'laws = ["alos"]\n')
+    args = [str(spec) if a == "SPEC" else a for a in extra]
+    assert main(["sweep", str(spec), "--dry-run", *args]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == "" and captured.err.startswith(f"auvguide: error: {option}: ")
+    assert len(captured.err.splitlines()) == 1
+
+
+def test_out_must_be_new_empty_or_a_sweeps(tmp_path, capsys):
+    write_scenario(tmp_path / "scenario.toml")
+    spec = write_spec(tmp_path / "spec.toml", 'laws = ["alos"]\n')
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "notes.txt").write_text("my own file")
+    assert main(["sweep", str(spec), "--out", str(mine), "--workers", "0", "--no-progress"]) == 2
+    assert "is not empty and holds no sweep" in capsys.readouterr().err
+    assert sorted(p.name for p in mine.iterdir()) == ["notes.txt"]
+    # Only the lock of a sweep killed before its manifest: that directory is the sweep's.
+    killed = tmp_path / "killed"
+    killed.mkdir()
+    (killed / ".lock").write_text("")
+    assert main(["sweep", str(spec), "--out", str(killed), "--resume", "--workers", "0", "--no-progress"]) == 0
+    assert len(load_results(killed)) == 1

@@ -64,7 +64,9 @@ def register(sub) -> None:
     p.add_argument("--flush-interval", type=float, default=1.0, metavar="S",
                    help="write finished runs to disk at least every S seconds (default 1)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
-    p.add_argument("--dry-run", action="store_true", help="validate the spec and print the run count")
+    p.add_argument("--dry-run", action="store_true",
+                   help="validate the spec, its parameters against the task and the options (nothing is "
+                        "connected or written), and print the run count")
     p.add_argument("--example", action="store_true", help="print an example spec and exit")
     p.set_defaults(func=run)
 
@@ -129,7 +131,9 @@ def _check_out(out: str) -> None:
     path = Path(out)
     if path.exists() and not path.is_dir():
         raise ConfigError("out", f"{path} exists and is not a directory")
-    if path.is_dir() and not (path / MANIFEST).exists() and any(path.iterdir()):
+    # A sweep killed between taking its lock and writing its manifest leaves only these.
+    own = {".lock", f".{MANIFEST}.tmp"}
+    if path.is_dir() and not (path / MANIFEST).exists() and any(p.name not in own for p in path.iterdir()):
         raise ConfigError("out", f"{path} is not empty and holds no sweep; choose a new or empty directory")
     parent = next((q for q in [path, *path.parents] if q.exists()), Path("."))
     if not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
@@ -175,12 +179,6 @@ def run(args) -> int:
 
         check_timeout("run-timeout", args.run_timeout)
     check_parameters(spec)  # a misspelt parameter is bad input, not 90 failed runs
-    if args.dry_run:
-        n_sets = len(spec.parameter_sets())
-        print(f"{len(runs)} runs = {len(spec.laws)} laws x {n_sets} parameter sets x {len(spec.seeds)} seeds")
-        return 0
-    if not args.out:
-        raise ConfigError("out", "missing: pass --out DIR")
     if args.workers is not None and args.workers < 0:
         raise ConfigError("workers", f"must be >= 0, got {args.workers}")
     if args.scheduler is not None and args.workers is not None:
@@ -189,8 +187,15 @@ def run(args) -> int:
         raise ConfigError("chunksize", f"must be an integer >= 1, got {args.chunksize}")
     if not (0 < args.flush_interval < float("inf")):
         raise ConfigError("flush-interval", f"must be > 0 seconds, got {args.flush_interval!r}")
-    security = _scheduler_options(args)
-    _check_out(args.out)
+    security = _scheduler_options(args)  # the address and the TLS files; nothing is opened yet
+    if args.out:
+        _check_out(args.out)
+    if args.dry_run:
+        n_sets = len(spec.parameter_sets())
+        print(f"{len(runs)} runs = {len(spec.laws)} laws x {n_sets} parameter sets x {len(spec.seeds)} seeds")
+        return 0
+    if not args.out:
+        raise ConfigError("out", "missing: pass --out DIR")
     if not args.no_progress:
         _require_tqdm()
 
