@@ -105,6 +105,39 @@ def test_unknown_host_fails_with_the_resolver_reason(tmp_path, spec_file, capsys
     assert "cannot resolve 'no-such-host.invalid'" in line, line
 
 
+def test_a_port_that_does_not_answer_fails_after_the_connect_timeout(tmp_path, spec_file, capsys):
+    # A listening socket whose accept queue is full: the kernel drops further SYNs, as a firewall that
+    # drops packets would, so the connection neither succeeds nor is refused.
+    import socket
+
+    server = socket.socket()
+    server.bind(("127.0.0.1", 0))
+    server.listen(0)
+    port = server.getsockname()[1]
+    fill = []
+    try:
+        for _ in range(3):
+            c = socket.socket()
+            c.setblocking(False)
+            try:
+                c.connect(("127.0.0.1", port))
+            except BlockingIOError:
+                pass
+            fill.append(c)
+        time.sleep(0.2)
+        t0 = time.monotonic()
+        assert main(["sweep", str(spec_file), "--out", str(tmp_path / "out"), "--scheduler",
+                     f"tcp://127.0.0.1:{port}", "--connect-timeout", "2"]) == 1
+        took = time.monotonic() - t0
+    finally:
+        for c in fill:
+            c.close()
+        server.close()
+    line = _one_line(capsys.readouterr().err)
+    assert line == f"auvguide: error: cannot connect to the Dask scheduler at tcp://127.0.0.1:{port}: no answer within 2 s"
+    assert 1.9 <= took < 20, took
+
+
 @pytest.mark.parametrize("greeting", [b"", b"HTTP/1.1 400 Bad Request\r\n\r\n" * 4])
 def test_a_server_that_is_not_a_scheduler_fails_within_the_connect_timeout(tmp_path, spec_file, greeting):
     # Run as a user does, so that whatever the Dask client prints at interpreter exit is seen too.
