@@ -78,8 +78,12 @@ def test_bad_scheduler_address_is_a_usage_error_before_any_work(tmp_path, spec_f
 def test_bad_tls_options_are_usage_errors(tmp_path, spec_file, capsys, monkeypatch, extra, option):
     monkeypatch.chdir(tmp_path)
     (tmp_path / "ca.pem").write_text("-----BEGIN CERTIFICATE-----\nnot base64\n-----END CERTIFICATE-----\n")
-    monkeypatch.setenv("DASK_CONFIG", str(tmp_path / "no-dask-config"))  # no ca-file from a user config
-    assert main(["sweep", str(spec_file), "--out", str(tmp_path / "out"), *extra]) == 2
+    import dask
+
+    no_tls_config = {"distributed.comm.tls.ca-file": None, "distributed.comm.tls.client.cert": None,
+                     "distributed.comm.tls.client.key": None}
+    with dask.config.set(no_tls_config):  # whatever a user's Dask config says
+        assert main(["sweep", str(spec_file), "--out", str(tmp_path / "out"), *extra]) == 2
     line = _one_line(capsys.readouterr().err)
     assert line.startswith(f"auvguide: error: {option}: "), line
     assert not (tmp_path / "out").exists()
@@ -281,6 +285,10 @@ def test_tls_refusals_are_one_line(tmp_path, spec_file, tls_cluster, capsys, cas
     assert cluster.address.split("://")[1] in line, line
     if case == "untrusted CA":
         assert "TLS handshake" in line and "CERTIFICATE_VERIFY_FAILED" in line.upper(), line
+    elif case == "certificate of another CA":
+        assert "refused this client's certificate" in line or "did not accept this client's certificate" in line, line
+    else:
+        assert "is the scheme tcp:// or tls:// right?" in line, line
     assert not (tmp_path / "out" / "runs").exists()
 
 

@@ -275,7 +275,8 @@ def _probe(scheme: str, host: str, port: int, timeout_s: float, security) -> Non
         try:
             ctx = security.get_connection_args("client")["ssl_context"]
         except (ssl.SSLError, OSError, ValueError) as exc:  # a PEM file that is no certificate or key
-            raise ConfigError("tls-cert", f"cannot load the TLS files: {getattr(exc, 'reason', None) or exc}") from None
+            raise ConfigError("tls-cert", f"cannot load the TLS files: "
+                                          f"{getattr(exc, 'reason', None) or exc}") from None
         if ctx is None:
             raise ConfigError("tls-cert", "a tls:// scheduler needs this client's certificate and key")
     try:
@@ -292,11 +293,24 @@ def _probe(scheme: str, host: str, port: int, timeout_s: float, security) -> Non
     try:
         if ctx is not None:
             try:
-                with ctx.wrap_socket(sock, server_hostname=host if ctx.check_hostname else None):
-                    pass
+                tls = ctx.wrap_socket(sock, server_hostname=host if ctx.check_hostname else None)
             except (ssl.SSLError, OSError) as exc:
                 raise AuvguideError(f"TLS handshake with the Dask scheduler at {address} failed: "
                                     f"{getattr(exc, 'reason', None) or exc}") from None
+            with tls:
+                # With TLS 1.3 the server checks the client's certificate after the client's side of the
+                # handshake is done: its refusal is an alert (or a close) on the first read.
+                tls.settimeout(min(timeout_s, 1.0))
+                try:
+                    data = tls.recv(1)
+                except (TimeoutError, socket.timeout):
+                    data = None  # the scheduler waits for the client to speak: accepted
+                except (ssl.SSLError, OSError) as exc:
+                    raise AuvguideError(f"the Dask scheduler at {address} refused this client's certificate: "
+                                        f"{getattr(exc, 'reason', None) or exc}") from None
+                if data == b"":
+                    raise AuvguideError(f"the Dask scheduler at {address} closed the connection after the TLS "
+                                        "handshake (it did not accept this client's certificate?)")
     finally:
         sock.close()
 
@@ -359,7 +373,15 @@ def make_security(tls_ca_file=None, tls_cert=None, tls_key=None):
     if not cert:
         raise ConfigError("tls-cert", "a tls:// scheduler needs this client's certificate, Dask's TLS is mutual "
                                       "(--tls-cert/--tls-key, or distributed.comm.tls.client.cert in the Dask config)")
-    return Security(tls_ca_file=ca_file, tls_client_cert=cert, tls_client_key=key, require_encryption=True)
+    security = Security(tls_ca_file=ca_file, tls_client_cert=cert, tls_client_key=key, require_encryption=True)
+    import ssl
+
+    try:  # loads the files: a PEM that holds no certificate or no matching key is refused here
+        security.get_connection_args("client")
+    except (ssl.SSLError, OSError, ValueError) as exc:
+        raise ConfigError("tls-cert", f"cannot load the TLS files ({ca_file}, {cert}, {key}): "
+                                      f"{getattr(exc, 'reason', None) or exc}") from None
+    return security
 
 
 class DaskExecutor(Executor):
