@@ -5,7 +5,8 @@
     from auvguide.sweep import load_spec, run_sweep, load_results, sweep_report
 
     spec = load_spec("k1.toml")                  # [sweep] table: scenario, laws, grid/random, seeds
-    summary = run_sweep(spec, "out/k1")          # every core; DaskExecutor("tcp://host:8786") for a cluster
+    summary = run_sweep(spec, "out/k1")          # every core; DaskExecutor("tcp://127.0.0.1:8786") for a cluster
+                                                 # (tls://HOST:PORT with security=make_security(ca, cert, key))
     df = load_results("out/k1")                  # one row per run: params, seed, metrics, status, error
     sweep_report("out/k1")                       # tables, box plots, heat maps in out/k1/report
 
@@ -22,7 +23,8 @@ from typing import TYPE_CHECKING, Any
 _EXPORTS = {
     "SweepSummary": "engine", "auto_chunksize": "engine", "run_sweep": "engine",
     "DaskExecutor": "executors", "Executor": "executors", "InlineExecutor": "executors",
-    "LocalExecutor": "executors", "make_executor": "executors",
+    "LocalExecutor": "executors", "make_executor": "executors", "ExecutorLost": "executors",
+    "make_security": "executors", "parse_scheduler_address": "executors", "check_parameters": "spec",
     "SweepReport": "report", "sweep_report": "report",
     "DEFAULT_TASK": "spec", "RandomRange": "spec", "RunTask": "spec", "SweepSpec": "spec",
     "load_spec": "spec", "parse_spec": "spec", "run_id": "spec",
@@ -33,11 +35,12 @@ __all__ = sorted(_EXPORTS)
 if TYPE_CHECKING:  # pragma: no cover
     from auvguide.sweep.engine import SweepSummary, auto_chunksize, run_sweep  # noqa: F401
     from auvguide.sweep.executors import (  # noqa: F401
-        DaskExecutor, Executor, InlineExecutor, LocalExecutor, make_executor,
+        DaskExecutor, Executor, ExecutorLost, InlineExecutor, LocalExecutor, make_executor, make_security,
+        parse_scheduler_address,
     )
     from auvguide.sweep.report import SweepReport, sweep_report  # noqa: F401
     from auvguide.sweep.spec import (  # noqa: F401
-        DEFAULT_TASK, RandomRange, RunTask, SweepSpec, load_spec, parse_spec, run_id,
+        DEFAULT_TASK, RandomRange, RunTask, SweepSpec, check_parameters, load_spec, parse_spec, run_id,
     )
     from auvguide.sweep.store import ResultStore, load_results  # noqa: F401
 
