@@ -169,3 +169,13 @@ def test_out_must_be_new_empty_or_a_sweeps(tmp_path, capsys):
     (killed / ".lock").write_text("")
     assert main(["sweep", str(spec), "--out", str(killed), "--resume", "--workers", "0", "--no-progress"]) == 0
     assert len(load_results(killed)) == 1
+
+
+@pytest.mark.parametrize("where", ["under-a-file", "proc"])
+def test_out_that_cannot_be_created_is_exit_2(tmp_path, capsys, where):
+    write_scenario(tmp_path / "scenario.toml")
+    spec = write_spec(tmp_path / "spec.toml", 'laws = ["alos"]\n')
+    out = tmp_path / "spec.toml" / "out" if where == "under-a-file" else "/proc/auvguide-sweep-test/out"
+    assert main(["sweep", str(spec), "--out", str(out), "--workers", "0", "--no-progress"]) == 2
+    (line,) = capsys.readouterr().err.splitlines()
+    assert line.startswith("auvguide: error: out: ") and "Traceback" not in line

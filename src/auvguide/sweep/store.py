@@ -175,9 +175,14 @@ class ResultStore:
 
     # -- lock ----------------------------------------------------------------------------------
     def lock(self) -> None:
-        """Take the directory's writer lock (released by :meth:`unlock` or when the process dies)."""
-        self.root.mkdir(parents=True, exist_ok=True)
-        fh = open(self.root / ".lock", "a+")
+        """Take the directory's writer lock (released by :meth:`unlock` or when the process dies).
+
+        A directory that cannot be created or written is a :class:`ConfigError` naming ``out``."""
+        try:
+            self.root.mkdir(parents=True, exist_ok=True)
+            fh = open(self.root / ".lock", "a+")
+        except OSError as exc:
+            raise ConfigError("out", f"cannot create or write {self.root}: {exc.strerror or exc}") from None
         try:
             import fcntl
         except ImportError:  # pragma: no cover - Windows: no lock
