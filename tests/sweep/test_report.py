@@ -190,3 +190,42 @@ def test_cli_report(grid_sweep, capsys):
     assert main(["sweep-report", str(grid_sweep / "nope")]) == 2
     with pytest.raises(ConfigError):
         sweep_report(grid_sweep / "nope")
+
+
+def test_every_markdown_table_of_the_report_renders(grid_sweep):
+    # Parsed with a CommonMark + GFM-tables parser: each table of each .md file is a real table, and
+    # every body row has as many cells as its header (a stray pipe or newline would break a row).
+    from markdown_it import MarkdownIt
+
+    from auvguide.sweep.report import markdown_table
+
+    rep = sweep_report(grid_sweep)
+    md = MarkdownIt("commonmark").enable("table")
+    expected = {"runs_by_law.md": 1, "summary_by_law.md": 1, "summary_by_param.md": 1, "best.md": 1}
+    for path in rep.files:
+        if path.suffix != ".md":
+            continue
+        tokens = md.parse(path.read_text(encoding="utf-8"))
+        tables = [i for i, t in enumerate(tokens) if t.type == "table_open"]
+        assert len(tables) >= expected.get(path.name, 1), path.name
+        _assert_rectangular(tokens)
+    # Cells with pipes and line breaks stay one cell.
+    tricky = pd.DataFrame({"a|b": ["x|y", "two\nlines"], "n": [1.5, float("nan")]})
+    tokens = md.parse(markdown_table(tricky))
+    _assert_rectangular(tokens)
+    cells = [t.content for t in tokens if t.type == "inline"]
+    assert cells == ["a|b", "n", "x|y", "1.5", "two lines", ""]
+
+
+def _assert_rectangular(tokens) -> None:
+    width = None
+    for t in tokens:
+        if t.type == "table_open":
+            width, row = None, 0
+        elif t.type == "tr_open":
+            row = 0
+        elif t.type in ("th_open", "td_open"):
+            row += 1
+        elif t.type == "tr_close":
+            width = row if width is None else width
+            assert row == width, "a row with a different number of cells"

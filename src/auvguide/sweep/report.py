@@ -113,12 +113,17 @@ def _fmt(value) -> str:
     return str(value)
 
 
+def _cell(text: str) -> str:
+    """A table cell's text: one line, pipes escaped (so every row keeps its columns)."""
+    return " ".join(str(text).split()).replace("|", "\\|")
+
+
 def markdown_table(df: pd.DataFrame) -> str:
     """A GitHub-flavoured Markdown table (numbers to 4 significant digits)."""
-    cols = [str(c) for c in df.columns]
+    cols = [_cell(c) for c in df.columns]
     lines = ["| " + " | ".join(cols) + " |", "|" + "|".join("---" for _ in cols) + "|"]
     for row in df.itertuples(index=False):
-        lines.append("| " + " | ".join(_fmt(v).replace("|", "\\|") for v in row) + " |")
+        lines.append("| " + " | ".join(_cell(_fmt(v)) for v in row) + " |")
     return "\n".join(lines) + "\n"
 
 
