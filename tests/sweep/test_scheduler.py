@@ -74,6 +74,7 @@ def test_bad_scheduler_address_is_a_usage_error_before_any_work(tmp_path, spec_f
     (["--scheduler", "tls://127.0.0.1:8786", "--tls-ca-file", "ca.pem", "--tls-key", "ca.pem"], "tls-key"),
     (["--scheduler", "tls://127.0.0.1:8786", "--tls-ca-file", "ca.pem", "--tls-cert", "ca.pem"], "tls-cert"),
     (["--scheduler", "tcp://127.0.0.1:8786", "--connect-timeout", "0"], "connect-timeout"),
+    (["--scheduler", "tcp://127.0.0.1:8786", "--no-workers-timeout", "inf"], "no-workers-timeout"),
 ])
 def test_bad_tls_options_are_usage_errors(tmp_path, spec_file, capsys, monkeypatch, extra, option):
     monkeypatch.chdir(tmp_path)
@@ -160,7 +161,7 @@ def test_a_server_that_is_not_a_scheduler_fails_within_the_connect_timeout(tmp_p
     assert took < 40, took
 
 
-def _kill_scheduler_mid_sweep(tmp_path, cluster: Cluster):
+def _kill_scheduler_mid_sweep(tmp_path, cluster: Cluster, victim=None, extra=()):
     write_scenario(tmp_path / "scenario.toml", synthetic="sleep_s = 0.25\n")
     spec = write_spec(tmp_path / "spec.toml", """
         laws = ["alos"]
@@ -169,7 +170,7 @@ def _kill_scheduler_mid_sweep(tmp_path, cluster: Cluster):
     out = tmp_path / "out"
     proc = subprocess.Popen([sys.executable, "-m", "auvguide", "sweep", str(spec), "--out", str(out),
                              "--scheduler", cluster.address, "--chunksize", "1", "--flush-interval", "0.2",
-                             "--no-progress"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                             "--no-progress", *extra], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env={**os.environ, "MPLBACKEND": "Agg"})
     try:
         deadline = time.monotonic() + 90
@@ -177,9 +178,10 @@ def _kill_scheduler_mid_sweep(tmp_path, cluster: Cluster):
             assert proc.poll() is None, proc.communicate()
             assert time.monotonic() < deadline, "no part written"
             time.sleep(0.05)
-        cluster.scheduler.send_signal(signal.SIGKILL)
-        cluster.scheduler.wait()
+        victim = victim or cluster.scheduler
         t_kill = time.monotonic()
+        victim.send_signal(signal.SIGKILL if victim is cluster.scheduler else signal.SIGTERM)
+        victim.wait(timeout=60)
         stdout, stderr = proc.communicate(timeout=60)  # it used to hang here for ever
         took = time.monotonic() - t_kill
     finally:
@@ -219,6 +221,27 @@ def test_scheduler_killed_mid_sweep_ends_the_sweep_resumably(tmp_path):
     a = rows.drop(columns=drop).sort_values("run_id").reset_index(drop=True)
     b = load_results(fresh).drop(columns=drop).sort_values("run_id").reset_index(drop=True)
     pd.testing.assert_frame_equal(a, b, check_exact=True)
+
+
+@pytest.mark.slow
+def test_a_cluster_left_without_workers_ends_the_sweep_resumably(tmp_path):
+    # The scheduler stays up but its only worker is stopped: the queued calls would wait for ever.
+    cluster = Cluster(tmp_path / "cluster", n_workers=1)
+    try:
+        spec, out, rc, stdout, stderr, took = _kill_scheduler_mid_sweep(
+            tmp_path, cluster, victim=cluster.procs[1], extra=("--no-workers-timeout", "3"))
+    finally:
+        cluster.stop()
+    assert rc == 1, (stdout, stderr)
+    line = _one_line(stderr.split("\n", 1)[1])
+    assert f"the Dask cluster at {cluster.address} has had no workers for " in line, line
+    assert "(limit 3 s)" in line and "continue with --resume" in line, line
+    assert 3 <= took < 40, took
+    kept = load_results(out, all_rows=True)
+    assert 1 <= len(kept) < 40 and kept["run_id"].is_unique and (kept["status"] == "ok").all()
+    r = cli("sweep", str(spec), "--out", str(out), "--resume", "--workers", "2", "--no-progress")
+    assert r.returncode == 0, r.stderr
+    assert len(load_results(out, all_rows=True)) == 40
 
 
 @pytest.fixture(scope="module")

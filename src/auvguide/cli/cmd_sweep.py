@@ -52,6 +52,9 @@ def register(sub) -> None:
                    help="run on this Dask scheduler (tcp://HOST:PORT, or tls://HOST:PORT with the --tls-* options)")
     p.add_argument("--connect-timeout", type=float, default=10.0, metavar="S",
                    help="give up connecting to the scheduler (and waiting for a first worker) after S s (default 10)")
+    p.add_argument("--no-workers-timeout", type=float, default=60.0, metavar="S",
+                   help="stop the sweep (exit 1, resumable) when the Dask cluster has had no worker for S s "
+                        "(default 60)")
     p.add_argument("--tls-ca-file", metavar="PEM",
                    help="tls:// scheduler: CA certificate of the cluster (default: the Dask config's "
                         "distributed.comm.tls.ca-file)")
@@ -154,6 +157,8 @@ def _scheduler_options(args):
     scheme, _, _ = parse_scheduler_address(args.scheduler)
     if not (0 < args.connect_timeout < float("inf")):
         raise ConfigError("connect-timeout", f"must be > 0 seconds, got {args.connect_timeout!r}")
+    if not (0 < args.no_workers_timeout < float("inf")):
+        raise ConfigError("no-workers-timeout", f"must be > 0 seconds, got {args.no_workers_timeout!r}")
     if scheme != "tls":
         if given:
             raise ConfigError(given[0], f"is for a tls:// scheduler, not {args.scheduler!r}")
@@ -205,7 +210,7 @@ def run(args) -> int:
     previous = signal.signal(signal.SIGTERM, _raise_interrupt)
     try:
         with make_executor(args.scheduler, args.workers, spec.task, connect_timeout_s=args.connect_timeout,
-                           security=security) as executor:
+                           security=security, no_workers_timeout_s=args.no_workers_timeout) as executor:
             summary = run_sweep(spec, args.out, executor=executor, resume=args.resume,
                                 retry_failed=args.retry_failed, run_timeout_s=args.run_timeout,
                                 chunksize=args.chunksize, flush_interval_s=args.flush_interval,

@@ -255,8 +255,6 @@ def _drive(spec, executor, store, todo, size, flush_interval_s, flush_rows, prog
                 while queue and len(in_flight) < window:
                     submit(queue.popleft(), False)
             done, _ = executor.wait(in_flight, timeout=poll_s)
-            if not done:
-                executor.check()  # ExecutorLost: the scheduler is gone (no call may ever finish)
             if kill:
                 for token, worker, ran_s in executor.kill_overdue(run_timeout_s):
                     item = by_token.get(token)
@@ -307,5 +305,6 @@ def _drive(spec, executor, store, todo, size, flush_interval_s, flush_rows, prog
                         record([make_record(item, {}, error, now - call.submitted, worker="") for item in call.chunk])
             if len(buffer) >= flush_rows or (buffer and time.monotonic() - last_flush >= flush_interval_s):
                 flush()
+            executor.check()  # ExecutorLost: the scheduler or every worker is gone (no call may ever finish)
     finally:
         flush()

@@ -29,6 +29,7 @@ Contract of an executor (the engine relies on nothing else):
 from __future__ import annotations
 
 import concurrent.futures as cf
+import math
 import multiprocessing as mp
 import os
 import re
@@ -397,6 +398,8 @@ class DaskExecutor(Executor):
 
     When the connection to the scheduler is lost (the scheduler died), :meth:`result` and
     :meth:`check` raise :class:`ExecutorLost`: the engine stops the sweep, keeps what finished.
+    So does :meth:`check` when the cluster has had no worker for ``no_workers_timeout_s`` seconds
+    (the scheduler would hold the queued calls until a worker joins).
 
     It cannot kill a run (contract 7): a run over its timeout is given up by a watchdog thread in
     the worker and keeps running there in its abandoned thread until it ends or the worker
@@ -405,14 +408,20 @@ class DaskExecutor(Executor):
     """
 
     def __init__(self, address: str, connect_timeout_s: float = 10.0, call_grace_s: float = DEFAULT_CALL_GRACE_S,
-                 security=None):
+                 security=None, no_workers_timeout_s: float = 60.0):
         if isinstance(call_grace_s, bool) or not isinstance(call_grace_s, (int, float)) or not call_grace_s >= 0:
             raise ConfigError("call_grace_s", f"must be a number >= 0, got {call_grace_s!r}")
         if (isinstance(connect_timeout_s, bool) or not isinstance(connect_timeout_s, (int, float))
                 or not 0 < connect_timeout_s < float("inf")):
             raise ConfigError("connect_timeout_s", f"must be a number > 0, got {connect_timeout_s!r}")
+        if (isinstance(no_workers_timeout_s, bool) or not isinstance(no_workers_timeout_s, (int, float))
+                or not 0 < no_workers_timeout_s < float("inf")):
+            raise ConfigError("no_workers_timeout_s", f"must be a number > 0, got {no_workers_timeout_s!r}")
         scheme, host, port = parse_scheduler_address(address)
         self.call_grace_s = float(call_grace_s)
+        self.no_workers_timeout_s = float(no_workers_timeout_s)
+        self._no_workers_since: float | None = None  # the first check that found no worker (since then)
+        self._workers_checked = -math.inf
         try:
             import distributed  # noqa: F401
         except ImportError:
@@ -489,9 +498,27 @@ class DaskExecutor(Executor):
                             f"({why or 'client ' + str(self.client.status)})")
 
     def check(self) -> None:
-        """Raise :class:`ExecutorLost` if the client is no longer connected to the scheduler."""
+        """Raise :class:`ExecutorLost` if the client is no longer connected to the scheduler, or if the
+        cluster has had no worker for ``no_workers_timeout_s`` (its queued calls would wait for ever)."""
         if str(self.client.status) not in ("running", "Status.running"):
             raise self._lost()
+        now = time.monotonic()
+        if now - self._workers_checked < 1.0:
+            return
+        self._workers_checked = now
+        try:
+            n = len(self.client.nthreads())
+        except Exception:  # noqa: BLE001 - the scheduler went away meanwhile: the status says so next time
+            return
+        if n:
+            self._no_workers_since = None
+            return
+        if self._no_workers_since is None:
+            self._no_workers_since = now
+        elif now - self._no_workers_since > self.no_workers_timeout_s:
+            raise ExecutorLost(f"the Dask cluster at {self.address} has had no workers for "
+                               f"{now - self._no_workers_since:.0f} s (limit {self.no_workers_timeout_s:g} s): "
+                               "its workers died or were stopped")
 
     def result(self, handle):
         try:
@@ -514,13 +541,14 @@ class DaskExecutor(Executor):
 
 
 def make_executor(scheduler: str | None = None, workers: int | None = None, task: str | None = None,
-                  *, connect_timeout_s: float = 10.0, security=None) -> Executor:
+                  *, connect_timeout_s: float = 10.0, security=None, no_workers_timeout_s: float = 60.0) -> Executor:
     """The CLI's choice: Dask if ``scheduler`` is given, else ``workers`` local processes (0 = inline).
 
     ``task`` (``"module:function"``) lets the local pool preload the task's module.
     """
     if scheduler is not None:
-        return DaskExecutor(scheduler, connect_timeout_s=connect_timeout_s, security=security)
+        return DaskExecutor(scheduler, connect_timeout_s=connect_timeout_s, security=security,
+                            no_workers_timeout_s=no_workers_timeout_s)
     if workers == 0:
         return InlineExecutor()
     return LocalExecutor(workers, preload=[task.split(":")[0]] if task else ())
