@@ -139,7 +139,8 @@ def test_a_port_that_does_not_answer_fails_after_the_connect_timeout(tmp_path, s
             c.close()
         server.close()
     line = _one_line(capsys.readouterr().err)
-    assert line == f"auvguide: error: cannot connect to the Dask scheduler at tcp://127.0.0.1:{port}: no answer within 2 s"
+    assert line == (f"auvguide: error: cannot connect to the Dask scheduler at tcp://127.0.0.1:{port}: "
+                    "no answer within 2 s")
     assert 1.9 <= took < 20, took
 
 

@@ -51,7 +51,8 @@ def register(sub) -> None:
     p.add_argument("--scheduler", metavar="ADDR",
                    help="run on this Dask scheduler (tcp://HOST:PORT, or tls://HOST:PORT with the --tls-* options)")
     p.add_argument("--connect-timeout", type=float, default=10.0, metavar="S",
-                   help="give up connecting to the scheduler (and waiting for a first worker) after S s (default 10)")
+                   help="give up connecting to the scheduler (and waiting for a first worker) after S s "
+                        "(default 10)")
     p.add_argument("--no-workers-timeout", type=float, default=60.0, metavar="S",
                    help="stop the sweep (exit 1, resumable) when the Dask cluster has had no worker for S s "
                         "(default 60)")

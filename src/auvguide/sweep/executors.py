@@ -221,7 +221,8 @@ class ExecutorLost(AuvguideError):
 
 #: Address schemes of a Dask scheduler that ``auvguide sweep`` accepts.
 SCHEDULER_SCHEMES = ("tcp", "tls")
-_HOSTNAME = re.compile(r"^(?=.{1,253}$)[A-Za-z0-9]([A-Za-z0-9\-]{0,61}[A-Za-z0-9])?(\.[A-Za-z0-9]([A-Za-z0-9\-]{0,61}[A-Za-z0-9])?)*$")
+_LABEL = r"[A-Za-z0-9]([A-Za-z0-9\-]{0,61}[A-Za-z0-9])?"
+_HOSTNAME = re.compile(rf"^(?=.{{1,253}}$){_LABEL}(\.{_LABEL})*$")
 
 
 def parse_scheduler_address(address: Any, fieldname: str = "scheduler") -> tuple[str, str, int]:
@@ -434,8 +435,9 @@ class DaskExecutor(Executor):
         address = f"{scheme}://[{host}]:{port}" if ":" in host else f"{scheme}://{host}:{port}"
         _probe(scheme, host, port, connect_timeout_s, security)
         try:
-            self.client = _client_class(connect_timeout_s + 1.0)(address, timeout=connect_timeout_s, set_as_default=False,
-                                                             **({"security": security} if security is not None else {}))
+            client_class = _client_class(connect_timeout_s + 1.0)
+            self.client = client_class(address, timeout=connect_timeout_s, set_as_default=False,
+                                       **({"security": security} if security is not None else {}))
         except Exception as exc:  # noqa: BLE001 - a server that is not a Dask scheduler, TLS refused, ...
             text = str(exc).splitlines()[0] if str(exc) else ""
             raise AuvguideError(f"no Dask scheduler answered at {address} (something accepted the connection; "
