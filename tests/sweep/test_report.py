@@ -229,3 +229,23 @@ def _assert_rectangular(tokens) -> None:
         elif t.type == "tr_close":
             width = row if width is None else width
             assert row == width, "a row with a different number of cells"
+
+
+def test_report_directory_must_be_new_empty_or_a_reports(grid_sweep, tmp_path, capsys):
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "keep.txt").write_text("a user's file")
+    assert main(["sweep-report", str(grid_sweep), "--out", str(mine)]) == 2
+    (line,) = capsys.readouterr().err.splitlines()
+    assert line.startswith("auvguide: error: out: ") and "holds no sweep report" in line
+    assert [p.name for p in mine.iterdir()] == ["keep.txt"]
+    # A bad --metrics is refused before anything is made.
+    new = tmp_path / "new"
+    assert main(["sweep-report", str(grid_sweep), "--out", str(new), "--metrics", "nosuch*"]) == 2
+    assert not new.exists()
+    # An earlier report's directory is rewritten, file by file, and nothing is left staged.
+    assert main(["sweep-report", str(grid_sweep), "--out", str(new), "--metrics", "rmse_cross_track_m"]) == 0
+    first = (new / "report.md").read_text()
+    assert main(["sweep-report", str(grid_sweep), "--out", str(new), "--metrics", "rmse_cross_track_m"]) == 0
+    assert (new / "report.md").read_text() == first
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]

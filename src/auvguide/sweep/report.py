@@ -252,19 +252,63 @@ def _heatmap(runs: pd.DataFrame, metric: str, laws: list[str], pair: tuple[str, 
     fig.savefig(path, dpi=100)
 
 
+REPORT = "report.md"
+
+
+def _check_report_dir(out: Path) -> None:
+    """The report directory must be new, empty, or an earlier report's (it holds report.md)."""
+    if out.exists() and not out.is_dir():
+        raise ConfigError("out", f"{out} exists and is not a directory")
+    if out.is_dir() and not (out / REPORT).exists() and any(out.iterdir()):
+        raise ConfigError("out", f"{out} is not empty and holds no sweep report; choose a new or empty directory")
+
+
 def sweep_report(sweep_dir: str | Path, out_dir: str | Path | None = None, *,
                  include_incomplete: bool = False, metrics: str | Sequence[str] | None = None) -> SweepReport:
     """Write the report of ``sweep_dir`` (see the module docstring) and return what was written.
 
     ``metrics`` chooses the metrics with figures (:func:`figure_metrics`); the tables hold them all.
+    The report directory must be new, empty or an earlier report's (ConfigError naming ``out``).
+    Every file is written into a hidden staging directory beside it first and moved into place
+    only when the whole report is done, so an error leaves the directory as it was.
     """
+    import os
+    import shutil
+    import tempfile
+    from dataclasses import replace
+
     df = load_results(sweep_dir)
+    names = [_short(c) for c in df.columns if c.startswith(METRIC_PREFIX) and c != COMPLETED]
+    figure_metrics(names, metrics)  # a bad --metrics is an error before anything is written
+    out = Path(out_dir) if out_dir is not None else Path(sweep_dir) / "report"
+    _check_report_dir(out)
+    made = not out.exists()
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent))
+    except OSError as exc:
+        raise ConfigError("out", f"cannot create or write {out}: {exc.strerror or exc}") from None
+    files: list[Path] = []
+    try:
+        report = _report_into(df, sweep_dir, stage, include_incomplete=include_incomplete, metrics=metrics)
+        for path in report.files:
+            os.replace(path, out / path.name)
+            files.append(out / path.name)
+    except BaseException:
+        if made and not files:
+            shutil.rmtree(out, ignore_errors=True)  # the empty directory this call made
+        raise
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+    return replace(report, out_dir=out, files=files)
+
+
+def _report_into(df: pd.DataFrame, sweep_dir: str | Path, out: Path, *, include_incomplete: bool,
+                 metrics: str | Sequence[str] | None) -> SweepReport:
     params = [c for c in df.columns if c.startswith(PARAM_PREFIX)]
     has_completed = COMPLETED in df.columns
     metric_cols = [c for c in df.columns if c.startswith(METRIC_PREFIX) and c != COMPLETED]
     plotted = [METRIC_PREFIX + m for m in figure_metrics([_short(m) for m in metric_cols], metrics)]
-    out = Path(out_dir) if out_dir is not None else Path(sweep_dir) / "report"
-    out.mkdir(parents=True, exist_ok=True)
     varied = [p for p in params if df[p].nunique(dropna=True) > 1]
     laws = sorted(df["law"].unique())
     ok = df["status"] == "ok"
@@ -338,8 +382,8 @@ def sweep_report(sweep_dir: str | Path, out_dir: str | Path | None = None, *,
         lines += ["## Metrics per parameter value", "", md_param]
     lines += _figure_section(figures, [m for m in metric_cols if m not in figures], pair, laws, what,
                              default=metrics is None)
-    (out / "report.md").write_text("\n".join(lines), encoding="utf-8")
-    files.append(out / "report.md")
+    (out / REPORT).write_text("\n".join(lines), encoding="utf-8")
+    files.append(out / REPORT)
     return SweepReport(out_dir=out, files=files, n_runs=len(df), n_failed=len(failed), n_counted=len(counted),
                        runs_by_law=counts, summary_by_law=by_law, summary_by_param=by_param, best=best,
                        heatmap_params=pair, figure_metrics=tuple(_short(m) for m in figures))
