@@ -265,6 +265,35 @@ class MSSDemoCurrent:
         return CurrentSeries(Vc, beta, np.full(n, self.w_c))
 
 
+@njit
+def _paper_held_kernel(per, k_c, m_v, s_v, beta_after, s_b, z_v, z_b, u_w, vertical, zero_mean, mid, sign,
+                       conv_from, Vc, beta, w):
+    """:class:`PaperCurrent` with white noise held over ``per`` base steps: fills ``Vc`` and ``beta``
+    from tick ``k_c`` on (before it they hold the initial values), wraps ``beta`` to MSS's
+    'towards' direction in [-pi, pi) and fills ``w`` from the uniform draws ``u_w`` (zero when
+    ``vertical`` is false). Element for element the same arithmetic as the numpy expressions of
+    :meth:`PaperCurrent.sample` for the other options."""
+    n = Vc.shape[0]
+    two_pi = 2.0 * math.pi
+    for i in range(n):
+        j = i // per
+        if i >= k_c:
+            v = m_v + s_v * z_v[j]
+            Vc[i] = v if v >= 0.0 or v != v else 0.0
+            beta[i] = beta_after + s_b * z_b[j]
+        b = beta[i]
+        if conv_from:
+            b = b + math.pi
+        beta[i] = (b + math.pi) % two_pi - math.pi
+        if vertical:
+            wv = u_w[j]
+            if zero_mean:
+                wv = wv - mid
+            w[i] = sign * wv
+        else:
+            w[i] = sign * 0.0
+
+
 PAPER_SPEED_READINGS = ("added", "new-mean")
 PAPER_NOISE = ("per-sample", "per-step", "gauss-markov")
 PAPER_VERTICAL = ("uniform-current", "zero-mean-uniform", "zero-mean-wave", "none")
@@ -385,6 +414,20 @@ class PaperCurrent:
                                     -math.inf, math.inf, out_b)
                 Vc[k_c:] = out_v
                 beta[k_c:] = out_b
+        elif self.vertical in ("uniform-current", "zero-mean-uniform", "none"):
+            # compiled fill of the held samples: the same draws in the same order, the same arithmetic
+            z_v = rng.standard_normal(n_samp)
+            z_b = rng.standard_normal(n_samp)
+            if self.vertical == "none":
+                u_w = np.zeros(0)
+            else:
+                u_w = rng.uniform(self.vertical_low, self.vertical_high, n_samp)
+            w = np.empty(n)
+            _paper_held_kernel(per, k_c, m_v, self.speed_std, self.betaVc_after, s_b, z_v, z_b, u_w,
+                               self.vertical != "none", self.vertical == "zero-mean-uniform",
+                               0.5 * (self.vertical_low + self.vertical_high), self.vertical_sign,
+                               self.convention == "from", Vc, beta, w)
+            return CurrentSeries(Vc, beta, w)
         else:
             z_v = rng.standard_normal(n_samp)
             z_b = rng.standard_normal(n_samp)

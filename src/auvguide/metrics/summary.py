@@ -19,6 +19,14 @@ from typing import Any, Mapping
 import numpy as np
 
 from auvguide.core.errors import ConfigError
+from auvguide.metrics.effort import (
+    fin_activity,
+    propeller_thrust_torque,
+    propulsive_energy,
+    saturation_time,
+    shaft_energy,
+    water_relative_velocity,
+)
 from auvguide.metrics.signals import (
     angle_rmse_deg,
     mae,
@@ -93,6 +101,17 @@ EFFORT_KEYS = (
     "rms_rate_psi_d_rad_s",
     "rms_rate_theta_d_rad_s",
 )
+# Effort and energy (metrics/effort.py; docs/metrics.md "Effort and energy").
+ENERGY_KEYS = (
+    "fin_activity_delta_r_rad",
+    "fin_activity_delta_s_rad",
+    "t_saturated_delta_r_s",
+    "t_saturated_delta_s_s",
+    "energy_propulsive_J",
+    "energy_shaft_J",
+    "propulsive_efficiency",
+)
+EFFORT_KEYS = EFFORT_KEYS + ENERGY_KEYS
 METRIC_KEYS = STATUS_KEYS + TRACK_KEYS + CRAB_KEYS + EFFORT_KEYS
 
 
@@ -157,6 +176,8 @@ def compute_metrics(
     waypoints=None,
     acceptance_radius: float | None = None,
     crab_min_surge: float = 1.0,
+    fin_limit: float | None = None,
+    vehicle=None,
 ) -> dict[str, float]:
     """Metrics of one run as ``{key: float}`` with the keys of :data:`METRIC_KEYS`.
 
@@ -177,6 +198,11 @@ def compute_metrics(
     accepted inside R) report it; for a run that never completes the span ends at the first miss
     (``span.end == "complete"``), so its metrics do not average the time spent following the missed
     segment's extension.
+
+    Effort and energy (``docs/metrics.md``): ``fin_activity_*`` from ``delta_r``/``delta_s``;
+    ``t_saturated_*`` need ``fin_limit`` (rad, the autopilots' fin limit; NaN without it);
+    ``energy_*`` and ``propulsive_efficiency`` come from ``n_rpm``, the body velocities, ``psi`` and
+    the current channels through the propeller model of ``vehicle`` (Remus100Params, default MSS HEAD).
     """
     span = Span() if span is None else span
     if not isinstance(span, Span):
@@ -294,7 +320,42 @@ def compute_metrics(
     fill(pitch)
     fill(lambda: fin("delta_r"))
     fill(lambda: fin("delta_s"))
+
+    lim = None
+    if fin_limit is not None:
+        try:
+            lim = float(fin_limit)
+        except (TypeError, ValueError):
+            raise ConfigError("fin_limit", f"must be a number (rad), got {fin_limit!r}") from None
+        if not (math.isfinite(lim) and lim > 0):
+            raise ConfigError("fin_limit", f"must be finite and > 0 (rad), got {fin_limit!r}")
+
+    def fin_effort(name):
+        x = get(name)
+        out[f"fin_activity_{name}_rad"] = fin_activity(x)
+        if lim is not None:
+            out[f"t_saturated_{name}_s"] = saturation_time(ts, x, lim)
+
+    def energy():
+        from auvguide.vehicles import remus100 as R
+
+        veh = vehicle if vehicle is not None else R.Remus100Params()
+        P = veh.to_kernel()
+        u_r, v_r, w_r = water_relative_velocity(get("u"), get("v"), get("w"), get("psi"), get("Vc"), get("betaVc"),
+                                                get("w_c"))
+        n = get("n_rpm")
+        speed = np.sqrt(u_r * u_r + v_r * v_r + w_r * w_r) if P[R.P_VA_REL] != 0.0 else get("U")
+        T, Q = propeller_thrust_torque(n, P[R.P_WAKE] * speed, veh)
+        e_p = propulsive_energy(ts, T, u_r, float(P[R.P_TPROP]))
+        e_s = shaft_energy(ts, np.clip(n, -P[R.P_NMAX], P[R.P_NMAX]), Q)
+        out["energy_propulsive_J"] = e_p
+        out["energy_shaft_J"] = e_s
+        out["propulsive_efficiency"] = e_p / e_s if e_s > 0 else math.nan
+
+    fill(lambda: fin_effort("delta_r"))
+    fill(lambda: fin_effort("delta_s"))
+    fill(energy)
     return out
 
 
-__all__ = ["Span", "compute_metrics", "completion_index", "METRIC_KEYS", "SPAN_ENDS"]
+__all__ = ["Span", "compute_metrics", "completion_index", "METRIC_KEYS", "ENERGY_KEYS", "SPAN_ENDS"]

@@ -18,6 +18,9 @@ from __future__ import annotations
 import copy
 import json
 import math
+import os
+from collections import OrderedDict
+from pathlib import Path
 from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Any, Mapping
@@ -46,6 +49,8 @@ class PreparedCase:
     current: Any
     vehicle: Any
     overrides: Mapping[str, Any]
+    #: the validated closed loop (:class:`auvguide.sim.loop.LoopPlan`), built once per case
+    plan: Any = None
 
 
 def scenario_to_doc(scenario: Scenario) -> dict:
@@ -228,20 +233,77 @@ def prepare_case(scenario, law: str | None = None, overrides: Mapping[str, Any] 
     if overrides:
         s = parse_scenario(apply_overrides(scenario_to_doc(s), law_name, overrides))
     params = law_params_from_table(gl, s.guidance.get(law_name, {}), f"guidance.{law_name}")
+    from auvguide.sim.loop import prepare_loop
+
     config = _sim_config(s)
+    waypoints = _waypoints(s)
+    autopilot = _autopilot(s)
+    switching = _switching(s)
+    current = _current(s, 1.0 / s.sim.guidance_rate_hz)
+    vehicle = _vehicle(s)
+    plan = prepare_loop(waypoints, gl, params, config=config, autopilot=autopilot, switching=switching,
+                        current=current, vehicle=vehicle)
     return PreparedCase(
         scenario_id=s.id,
         law_name=law_name,
-        waypoints=_waypoints(s),
+        waypoints=waypoints,
         law=gl,
         law_params=params,
         config=config,
-        autopilot=_autopilot(s),
-        switching=_switching(s),
-        current=_current(s, 1.0 / s.sim.guidance_rate_hz),
-        vehicle=_vehicle(s),
+        autopilot=autopilot,
+        switching=switching,
+        current=current,
+        vehicle=vehicle,
         overrides=MappingProxyType(overrides),
+        plan=plan,
     )
+
+
+# Prepared cases of this process, most recently used last (a sweep worker runs many seeds of few cases).
+_CASES: "OrderedDict[tuple, PreparedCase]" = OrderedDict()
+CASE_CACHE_SIZE = 64
+
+
+def _case_key(scenario, law, overrides) -> tuple | None:
+    """A key that changes whenever the case could: the id (or a file's path, size and mtime), or the
+    content of a TOML dict; the law; the overrides. None: not cacheable (a parsed Scenario object)."""
+    if isinstance(scenario, (str, Path)):
+        sc = str(scenario)
+        try:
+            st = os.stat(sc)
+            head: tuple = ("file", os.path.abspath(sc), st.st_size, st.st_mtime_ns)
+        except OSError:
+            head = ("id", sc)
+    elif isinstance(scenario, Mapping):
+        try:
+            head = ("doc", json.dumps(scenario, sort_keys=True, default=repr))
+        except (TypeError, ValueError):
+            return None
+    else:
+        return None
+    try:
+        ov = json.dumps(dict(overrides or {}), sort_keys=True, default=repr)
+    except (TypeError, ValueError):
+        return None
+    return (*head, law, ov)
+
+
+def cached_case(scenario, law: str | None = None, overrides: Mapping[str, Any] | None = None) -> PreparedCase:
+    """:func:`prepare_case`, parsed and validated once per process for each scenario/law/overrides
+    (catalogue ids, TOML files keyed by path, size and mtime, TOML dicts by content). Errors are
+    not cached: a bad case raises every time."""
+    key = _case_key(scenario, law, overrides)
+    if key is None:
+        return prepare_case(scenario, law, overrides)
+    case = _CASES.get(key)
+    if case is None:
+        case = prepare_case(scenario, law, overrides)
+        _CASES[key] = case
+        while len(_CASES) > CASE_CACHE_SIZE:
+            _CASES.popitem(last=False)
+    else:
+        _CASES.move_to_end(key)
+    return case
 
 
 def simulate_prepared(case: PreparedCase, seed: int):
@@ -250,6 +312,11 @@ def simulate_prepared(case: PreparedCase, seed: int):
 
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ConfigError("seed", f"must be an integer >= 0, got {seed!r}")
+    meta = {"scenario": case.scenario_id, "seed": int(seed), "overrides": dict(case.overrides)}
+    if case.plan is not None:
+        from auvguide.sim.loop import run_plan
+
+        return run_plan(case.plan, np.random.default_rng(int(seed)), meta)
     return simulate(
         case.waypoints,
         case.law,
@@ -269,14 +336,15 @@ def case_metrics(case: PreparedCase, result) -> dict[str, float]:
     from auvguide.metrics import compute_metrics
 
     return compute_metrics(
-        result, n_waypoints=len(case.waypoints), waypoints=case.waypoints, acceptance_radius=case.switching.R
+        result, n_waypoints=len(case.waypoints), waypoints=case.waypoints, acceptance_radius=case.switching.R,
+        fin_limit=min(case.autopilot.heading.delta_max, case.autopilot.pitch.delta_max), vehicle=case.vehicle,
     )
 
 
 def run_case(scenario, law: str, overrides: Mapping[str, Any], seed: int) -> dict[str, float]:
     """Sweep task: one run's metrics. Raises on invalid input; a diverged run returns its metrics
     with ``completed = 0`` (the sweep records it)."""
-    case = prepare_case(scenario, law, overrides)
+    case = cached_case(scenario, law, overrides)
     result = simulate_prepared(case, seed)
     m = case_metrics(case, result)
     m["diverged"] = 1.0 if result.status == "diverged" else 0.0

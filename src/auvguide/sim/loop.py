@@ -224,6 +224,15 @@ def closed_loop_kernel(law, lp, s0, wpts, swp, P, cfg, hp, pp, prp, op_psi, op_t
     r_ref = 0.0
     q_ref = 0.0
 
+    crab_on = cfg[CFG_CRAB] != 0.0
+    a_cnt = 0
+    g_cnt = 0
+    r_cnt = 0
+    alpha = 0.0
+    beta = 0.0
+    theta_dot = 0.0
+    psi_dot = 0.0
+
     status = STATUS_TIMEOUT
     reason = 0
     t_complete = math.nan
@@ -248,13 +257,27 @@ def closed_loop_kernel(law, lp, s0, wpts, swp, P, cfg, hp, pp, prp, op_psi, op_t
             theta = x[10]
             psi = x[11]
         U = math.sqrt(u * u + v * v + w * w)
-        alpha, beta, U_v, U_h = crab_angles_kernel(u, v, w, phi, theta)
-        cph = math.cos(phi)
-        sph = math.sin(phi)
-        theta_dot = q * cph - r * sph
-        psi_dot = (q * sph + r * cph) / math.cos(theta)
-        a_tick = i % a_every == 0
-        g_tick = i % g_every == 0
+        # tick flags from counters (no integer division per tick)
+        a_tick = a_cnt == 0
+        g_tick = g_cnt == 0
+        r_tick = r_cnt == 0
+        a_cnt += 1
+        if a_cnt == a_every:
+            a_cnt = 0
+        g_cnt += 1
+        if g_cnt == g_every:
+            g_cnt = 0
+        r_cnt += 1
+        if r_cnt == r_every:
+            r_cnt = 0
+        # the true crab angles are needed by the law (supplied) and the record only
+        if r_tick or (g_tick and crab_on):
+            alpha, beta, U_v, U_h = crab_angles_kernel(u, v, w, phi, theta)
+        if a_tick:
+            cph = math.cos(phi)
+            sph = math.sin(phi)
+            theta_dot = q * cph - r * sph
+            psi_dot = (q * sph + r * cph) / math.cos(theta)
 
         if mss_order and a_tick:
             # 2./3. autopilots on the references of the previous step
@@ -273,7 +296,7 @@ def closed_loop_kernel(law, lp, s0, wpts, swp, P, cfg, hp, pp, prp, op_psi, op_t
                 tick_complete = i
                 t_complete = t
             segment_kernel(wpts, k, seg)
-            if cfg[CFG_CRAB] != 0.0:
+            if crab_on:
                 crab[0] = alpha
                 crab[1] = beta
             else:
@@ -331,33 +354,32 @@ def closed_loop_kernel(law, lp, s0, wpts, swp, P, cfg, hp, pp, prp, op_psi, op_t
             theta_used = theta_ref
 
         # record
-        if i % r_every == 0 and n_rec < rec.shape[0]:
-            row = rec[n_rec]
-            row[R_T] = t
+        if r_tick and n_rec < rec.shape[1]:
+            rec[R_T, n_rec] = t
             for j in range(6):
-                row[R_U + j] = x[j]
-            row[R_X] = x[6]
-            row[R_X + 1] = x[7]
-            row[R_X + 2] = x[8]
-            row[R_PHI] = phi
-            row[R_PHI + 1] = theta
-            row[R_PHI + 2] = psi
-            row[R_SPEED] = U
-            row[R_DR] = delta_r
-            row[R_DR + 1] = delta_s
-            row[R_DR + 2] = n_rpm
-            row[R_PSI_D] = psi_d
-            row[R_PSI_D + 1] = theta_d
-            row[R_PSI_REF] = psi_used
-            row[R_PSI_REF + 1] = theta_used
+                rec[R_U + j, n_rec] = x[j]
+            rec[R_X, n_rec] = x[6]
+            rec[R_X + 1, n_rec] = x[7]
+            rec[R_X + 2, n_rec] = x[8]
+            rec[R_PHI, n_rec] = phi
+            rec[R_PHI + 1, n_rec] = theta
+            rec[R_PHI + 2, n_rec] = psi
+            rec[R_SPEED, n_rec] = U
+            rec[R_DR, n_rec] = delta_r
+            rec[R_DR + 1, n_rec] = delta_s
+            rec[R_DR + 2, n_rec] = n_rpm
+            rec[R_PSI_D, n_rec] = psi_d
+            rec[R_PSI_D + 1, n_rec] = theta_d
+            rec[R_PSI_REF, n_rec] = psi_used
+            rec[R_PSI_REF + 1, n_rec] = theta_used
             for j in range(DIAG_N):
-                row[R_DIAG + j] = diag[j]
-            row[R_K] = k
-            row[R_ALPHA] = alpha
-            row[R_ALPHA + 1] = beta
-            row[R_VC] = Vc[i]
-            row[R_VC + 1] = betaVc[i]
-            row[R_VC + 2] = w_c[i]
+                rec[R_DIAG + j, n_rec] = diag[j]
+            rec[R_K, n_rec] = k
+            rec[R_ALPHA, n_rec] = alpha
+            rec[R_ALPHA + 1, n_rec] = beta
+            rec[R_VC, n_rec] = Vc[i]
+            rec[R_VC + 1, n_rec] = betaVc[i]
+            rec[R_VC + 2, n_rec] = w_c[i]
             n_rec += 1
 
         # stop after the run-on time (the tick that reaches it is recorded, not integrated)
@@ -399,7 +421,6 @@ def closed_loop_kernel(law, lp, s0, wpts, swp, P, cfg, hp, pp, prp, op_psi, op_t
             break
         for j in range(nx):
             x[j] = x_next[j]
-            x_end[j] = x[j]
 
     if status == STATUS_TIMEOUT and tick_complete >= 0:
         status = STATUS_COMPLETED
@@ -598,7 +619,28 @@ def _resolve_law(law) -> GuidanceLaw:
     raise ConfigError("law", f"must be a GuidanceLaw or a registered law name, got {law!r}")
 
 
-def simulate(
+@dataclass(frozen=True)
+class LoopPlan:
+    """A validated closed-loop setup, ready to run for many disturbance draws.
+
+    Built by :func:`prepare_loop` (all validation, the kernel's parameter vectors and the run's
+    metadata); :func:`run_plan` then only samples the current, runs the compiled loop and wraps the
+    record. :func:`simulate` is ``run_plan(prepare_loop(...), rng)``. Repeated runs of one plan
+    (Monte-Carlo seeds) skip the per-run validation and conversion.
+    """
+
+    law: GuidanceLaw
+    current: Any
+    h: float
+    n_ticks: int
+    n_rec_max: int
+    n_waypoints: int
+    #: kernel arguments after the law (templates: never written; copied per run where the kernel writes)
+    args: tuple
+    meta: dict
+
+
+def prepare_loop(
     waypoints,
     law,
     law_params=None,
@@ -607,19 +649,9 @@ def simulate(
     autopilot: AutopilotConfig | None = None,
     switching: SwitchingPolicy | None = None,
     current=None,
-    rng: np.random.Generator | None = None,
     vehicle: Remus100Params | None = None,
-    meta: dict | None = None,
-) -> SimulationResult:
-    """Run the REMUS 100 closed loop along ``waypoints`` (N x 3, NED, m) with guidance ``law``.
-
-    ``law``: a :class:`GuidanceLaw` or its registered name; ``law_params``: its params (default: the
-    law's defaults). ``config``: :class:`SimConfig`; ``autopilot``: :class:`AutopilotConfig` (default
-    the paper's PIDs and speed PI); ``switching``: a policy (default MSS's 5 m sphere when
-    ``config.order == "mss"``, else the paper's ``AcceptanceSphere(R=4)``); ``current``: a model from
-    :mod:`auvguide.environment` (default none), sampled on the grid before the run with ``rng``;
-    ``vehicle``: REMUS parameters (default MSS HEAD). ``meta`` is merged into the result's meta.
-    """
+) -> LoopPlan:
+    """Validate a closed-loop setup into a :class:`LoopPlan` (arguments as :func:`simulate`)."""
     from auvguide.environment.currents import NoCurrent
     from auvguide.paths.switching import AcceptanceSphere
 
@@ -647,12 +679,6 @@ def simulate(
         raise ConfigError("current", f"must be a current model with sample(n, h, rng), got {type(cur).__name__}")
 
     n_ticks = cfg.n_ticks
-    series = cur.sample(n_ticks, cfg.h, rng)
-    Vc, betaVc, w_c = (np.ascontiguousarray(a, dtype=np.float64) for a in series)
-    for name, a in (("current.Vc", Vc), ("current.betaVc", betaVc), ("current.w_c", w_c)):
-        if a.shape != (n_ticks,) or not np.all(np.isfinite(a)):
-            raise ConfigError(name, f"must be {n_ticks} finite values, got shape {a.shape}")
-
     pts = wp.points
     if cfg.initial_position is None:
         p0 = pts[0].copy()
@@ -695,20 +721,11 @@ def simulate(
     dummy_obs = np.array([1.0, 1.0, 0.0, math.inf])
     op_psi = ap.psi_observer.to_kernel() if ap.psi_observer is not None else dummy_obs
     op_theta = ap.theta_observer.to_kernel() if ap.theta_observer is not None else dummy_obs
-    n_rec_max = (n_ticks - 1) // cfg.record_every + 1
-    rec = np.full((n_rec_max, N_CH), np.nan)
-    switch_ticks = np.full(wp.n, -1.0)
-    x_end = np.empty_like(x0)
-    info = np.zeros(INFO_N)
     s0 = gl.initial_state(params).to_kernel()
-    args = [_arr(a) for a in (
+    args = tuple(_arr(a) for a in (
         params.to_kernel(), s0, pts, switching.to_kernel(), veh.to_kernel(), kcfg, ap.heading.to_kernel(),
-        ap.pitch.to_kernel(), ap.propeller.to_kernel(), op_psi, op_theta, x0, Vc, betaVc, w_c)]
-    n_rec = compiled_loop()(gl.kernel, *args, rec, switch_ticks, x_end, info)
-    rec = rec[: int(n_rec)]
-    status = STATUS_NAMES[int(info[INFO_STATUS])]
-    t_sw = [float(k) * cfg.h if k >= 0 else math.nan for k in switch_ticks]
-    m = {
+        ap.pitch.to_kernel(), ap.propeller.to_kernel(), op_psi, op_theta, x0))
+    meta = {
         "law": gl.name,
         "law_params": _params_dict(params),
         "switching": {"policy": getattr(switching, "name", type(switching).__name__), **_params_dict(switching)},
@@ -717,17 +734,78 @@ def simulate(
         "current": {"type": type(cur).__name__, **_params_dict(cur, skip_arrays=True)},
         "waypoints": pts.tolist(),
         "psi0": psi0,
-        "t_segment_start": t_sw,
+    }
+    return LoopPlan(law=gl, current=cur, h=cfg.h, n_ticks=n_ticks,
+                    n_rec_max=(n_ticks - 1) // cfg.record_every + 1, n_waypoints=wp.n, args=args, meta=meta)
+
+
+# kernel arguments the loop writes into (copied per run): the guidance state s0 (index 1) and x0 (11)
+_WRITTEN_ARGS = (1, 11)
+
+
+def run_plan(plan: LoopPlan, rng: np.random.Generator | None = None, meta: dict | None = None) -> SimulationResult:
+    """Run ``plan`` once: sample the current with ``rng``, run the compiled loop, wrap the record."""
+    n_ticks = plan.n_ticks
+    series = plan.current.sample(n_ticks, plan.h, rng)
+    cur = []
+    for name, a in zip(("current.Vc", "current.betaVc", "current.w_c"), series):
+        a = np.ascontiguousarray(a, dtype=np.float64)
+        if a.shape != (n_ticks,) or not np.all(np.isfinite(a)):
+            raise ConfigError(name, f"must be {n_ticks} finite values, got shape {a.shape}")
+        if not a.flags.writeable:
+            a = a.copy()
+        cur.append(a)
+    args = list(plan.args)
+    for j in _WRITTEN_ARGS:
+        args[j] = args[j].copy()
+    rec = np.empty((N_CH, plan.n_rec_max))
+    switch_ticks = np.empty(plan.n_waypoints)
+    x_end = np.empty_like(args[11])
+    info = np.zeros(INFO_N)
+    n_rec = int(compiled_loop()(plan.law.kernel, *args, *cur, rec, switch_ticks, x_end, info))
+    h = plan.h
+    m = dict(plan.meta)
+    m.update({
+        "t_segment_start": [float(k) * h if k >= 0 else math.nan for k in switch_ticks],
         "t_end": float(info[INFO_T_END]),
         "steps": int(info[INFO_TICKS]),
         "k_final": int(info[INFO_K]),
         "diverge_reason": DIVERGE_REASONS[int(info[INFO_DIVERGE_REASON])],
         "x_end": x_end.tolist(),
-    }
+    })
     if meta:
         m.update(meta)
-    return SimulationResult({name: rec[:, j].copy() for j, name in enumerate(CHANNELS)}, meta=m, status=status,
-                            t_complete=float(info[INFO_T_COMPLETE]))
+    # channel j is row j of the record: contiguous views, no copies
+    return SimulationResult({name: rec[j, :n_rec] for j, name in enumerate(CHANNELS)}, meta=m,
+                            status=STATUS_NAMES[int(info[INFO_STATUS])], t_complete=float(info[INFO_T_COMPLETE]))
+
+
+def simulate(
+    waypoints,
+    law,
+    law_params=None,
+    *,
+    config: SimConfig | None = None,
+    autopilot: AutopilotConfig | None = None,
+    switching: SwitchingPolicy | None = None,
+    current=None,
+    rng: np.random.Generator | None = None,
+    vehicle: Remus100Params | None = None,
+    meta: dict | None = None,
+) -> SimulationResult:
+    """Run the REMUS 100 closed loop along ``waypoints`` (N x 3, NED, m) with guidance ``law``.
+
+    ``law``: a :class:`GuidanceLaw` or its registered name; ``law_params``: its params (default: the
+    law's defaults). ``config``: :class:`SimConfig`; ``autopilot``: :class:`AutopilotConfig` (default
+    the paper's PIDs and speed PI); ``switching``: a policy (default MSS's 5 m sphere when
+    ``config.order == "mss"``, else the paper's ``AcceptanceSphere(R=4)``); ``current``: a model from
+    :mod:`auvguide.environment` (default none), sampled on the grid before the run with ``rng``;
+    ``vehicle``: REMUS parameters (default MSS HEAD). ``meta`` is merged into the result's meta.
+    Equal to ``run_plan(prepare_loop(...), rng, meta)``.
+    """
+    plan = prepare_loop(waypoints, law, law_params, config=config, autopilot=autopilot, switching=switching,
+                        current=current, vehicle=vehicle)
+    return run_plan(plan, rng, meta)
 
 
 def _arr(a) -> np.ndarray:
@@ -769,6 +847,9 @@ def _autopilot_dict(ap: AutopilotConfig) -> dict:
 __all__ = [
     "SimConfig",
     "simulate",
+    "LoopPlan",
+    "prepare_loop",
+    "run_plan",
     "closed_loop_kernel",
     "quat_to_euler_kernel",
     "euler_to_quat_kernel",

@@ -1,0 +1,98 @@
+"""The speed paths give the results of the plain paths, bit for bit.
+
+* ``PaperCurrent`` with held white noise fills its arrays in a compiled kernel: equal to the numpy
+  expressions it replaced (written out here as the reference) for every option combination.
+* ``run_plan(prepare_loop(...))`` over many seeds equals ``simulate`` per seed.
+* ``run_case`` with its per-process case cache equals a fresh ``prepare_case`` + run, and a changed
+  scenario file is parsed again.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+
+from auvguide.environment import currents as C
+
+
+def _reference_paper_sample(self, n, h, rng):
+    k_c = n // 2 if self.t_change is None else C._ticks("t_change", self.t_change, h)
+    k_c = min(k_c, n)
+    per = 1 if self.noise == "per-step" else C._ticks("sample_period", self.sample_period, h)
+    n_samp = -(-n // per)
+    idx = np.arange(n) // per
+    Vc = np.full(n, self.Vc0)
+    beta = np.full(n, self.betaVc0)
+    z_v = rng.standard_normal(n_samp)
+    z_b = rng.standard_normal(n_samp)
+    if k_c < n:
+        j = idx[k_c:]
+        Vc[k_c:] = np.maximum(self.Vc_after_mean + self.speed_std * z_v[j], 0.0)
+        beta[k_c:] = self.betaVc_after + self.direction_std_rad * z_b[j]
+    if self.vertical in ("uniform-current", "zero-mean-uniform"):
+        w = rng.uniform(self.vertical_low, self.vertical_high, n_samp)[idx]
+        if self.vertical == "zero-mean-uniform":
+            w = w - 0.5 * (self.vertical_low + self.vertical_high)
+    else:
+        w = np.zeros(n)
+    return C._direction(beta, self.convention), Vc, self.vertical_sign * np.asarray(w, dtype=float)
+
+
+@pytest.mark.parametrize("noise,vertical", list(itertools.product(("per-sample", "per-step"),
+                                                                 ("uniform-current", "zero-mean-uniform", "none"))))
+def test_paper_current_kernel_equals_the_numpy_expressions(noise, vertical):
+    for conv, t_change, sign, offset in itertools.product(("towards", "from"), (None, 150.0, 1000.0), (1, -1),
+                                                           (0.15, -0.6)):
+        c = C.PaperCurrent(noise=noise, vertical=vertical, convention=conv, t_change=t_change, vertical_sign=sign,
+                           speed_offset=offset, speed_std=0.3, direction_std=50.0)
+        for n in (1, 7, 12001):
+            got = c.sample(n, 0.05, np.random.default_rng(3))
+            beta, Vc, w = _reference_paper_sample(c, n, 0.05, np.random.default_rng(3))
+            assert np.array_equal(got.Vc, Vc) and np.array_equal(got.betaVc, beta) and np.array_equal(got.w_c, w)
+            assert np.all(got.Vc >= 0.0) and np.all((got.betaVc >= -math.pi) & (got.betaVc < math.pi))
+
+
+def test_run_plan_equals_simulate_for_every_seed():
+    from auvguide.environment import PaperCurrent
+    from auvguide.sim.loop import SimConfig, prepare_loop, run_plan, simulate
+
+    wpts = [[0, 0, 0], [-5, 50, 2.5], [-25, 150, 25]]
+    cfg = SimConfig(t_max=60.0, run_on=None)
+    cur = PaperCurrent(t_change=30.0)
+    plan = prepare_loop(wpts, "afxtlos", config=cfg, current=cur)
+    for seed in (0, 1, 2):
+        a = run_plan(plan, np.random.default_rng(seed))
+        b = simulate(wpts, "afxtlos", config=cfg, current=cur, rng=np.random.default_rng(seed))
+        assert a.status == b.status and a.meta["steps"] == b.meta["steps"] == 1201
+        for name in a.channels:
+            assert np.array_equal(a[name], b[name], equal_nan=True), name
+    # the plan's templates are not written by a run (the guidance state and x0 are copied)
+    again = run_plan(plan, np.random.default_rng(0))
+    assert np.array_equal(again["y_e"], run_plan(plan, np.random.default_rng(0))["y_e"])
+
+
+def test_cached_run_case_equals_a_fresh_preparation(tmp_path):
+    from auvguide.scenarios import runner
+
+    fresh = runner.case_metrics(*(lambda c: (c, runner.simulate_prepared(c, 4)))(
+        runner.prepare_case("paper/straight-v1", "alos", {"guidance.Delta_h": 15.0})))
+    for _ in range(2):
+        got = runner.run_case("paper/straight-v1", "alos", {"guidance.Delta_h": 15.0}, 4)
+        for key, value in fresh.items():
+            assert got[key] == value or (math.isnan(got[key]) and math.isnan(value)), key
+    # a scenario file keyed by path, size and mtime: an edit is seen
+    from importlib import resources
+
+    text = resources.files("auvguide.scenarios").joinpath("catalogue", "paper-straight-v1.toml").read_text()
+    text = text.replace('id = "paper/straight-v1"', 'id = "test/straight-file"')
+    path = tmp_path / "s.toml"
+    path.write_text(text)
+    a = runner.run_case(str(path), "alos", {}, 0)
+    assert runner.run_case(str(path), "alos", {}, 0) == a
+    path.write_text(text.replace("radius_m = 4.0", "radius_m = 6.0 "))
+    b = runner.run_case(str(path), "alos", {}, 0)
+    assert b["rmse_cross_track_m"] != a["rmse_cross_track_m"]
+    assert runner.cached_case(str(path), "alos", {}).switching.R == 6.0
