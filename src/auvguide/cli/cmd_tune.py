@@ -2,7 +2,7 @@
 
 Exit codes: 0 every law has its trials and the outputs are written; 1 runtime failure (cannot reach
 the scheduler, storage error); 2 bad spec, bad option or a DIR it must not write into (one line,
-checked before any run); 130 interrupted (SIGINT/SIGTERM: the finished trials are in DIR/study.db,
+checked before any run); 130 interrupted (SIGINT/SIGTERM: the finished trials are in DIR/trials.jsonl,
 ``--resume`` continues).
 """
 
@@ -65,7 +65,7 @@ def run(args) -> int:
             summary = run_tune(spec, args.out, executor, resume=args.resume, trials=args.trials, quiet=args.quiet,
                                figures=not args.no_figures)
     except KeyboardInterrupt:
-        print(f"auvguide: tune interrupted; finished trials are in {args.out}/study.db, continue with --resume",
+        print(f"auvguide: tune interrupted; finished trials are in {args.out}/trials.jsonl, continue with --resume",
               file=sys.stderr)
         return 130
     finally:

@@ -6,10 +6,11 @@ the runs. A gain set whose runs fail, diverge or do not complete the path is an
 *invalid* trial (Optuna state FAIL, user attribute ``invalid`` = the reason): it counts as finished
 but never enters a front.
 
-Storage: ``DIR/study.db`` (Optuna RDB storage on SQLite; every ask and tell is a transaction, so
-a killed process leaves the finished trials intact). A resumed tune marks the trials the killed
-process left RUNNING as FAIL (user attribute ``interrupted``) and asks new trials until each law has
-``trials`` finished ones; finished trials are never evaluated again.
+Storage: ``DIR/trials.jsonl`` (:mod:`auvguide.tune.storage`), an append-only journal of asked and
+finished trials, each line fsync-ed. The Optuna studies live in memory and are rebuilt from it on
+``--resume``: the trials a killed process left running are marked FAIL (user attribute
+``interrupted``) and new trials are asked until each law has ``trials`` finished ones; finished
+trials are never evaluated again.
 
 Executors are those of ``auvguide sweep`` (:mod:`auvguide.sweep.executors`, its public interface
 only: ``workers``, ``submit``, ``wait``, ``result``, ``cancel``).
@@ -32,7 +33,7 @@ from auvguide.tune.worker import aggregate
 
 EVALUATE = "auvguide.tune.worker:evaluate"
 MARKER = "tune.json"
-STORAGE = "study.db"
+STORAGE = "trials.jsonl"
 
 
 def check_out_dir(out, spec: TuneSpec, resume: bool) -> Path:
@@ -124,9 +125,51 @@ def _log(msg: str, quiet: bool) -> None:
         print(msg, file=sys.stderr, flush=True)
 
 
+def rebuild_study(spec: TuneSpec, law: str, law_index: int, records: list[dict]):
+    """The in-memory Optuna study of ``law`` with every trial of the journal, in trial order, and the
+    number of interrupted trials (asked, never told)."""
+    from auvguide.tune.storage import trial_state
+
+    optuna = _optuna()
+    study = optuna.create_study(study_name=law, directions=["minimize"] * len(spec.objectives),
+                                sampler=_sampler(spec, law_index))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+        study.set_metric_names(list(spec.objectives))
+    dist = _distributions(spec, law)
+    told, interrupted, nxt = trial_state(records, law)
+    by_number = {int(r["trial"]): ("tell", r) for r in told}
+    by_number.update({int(r["trial"]): ("ask", r) for r in interrupted})
+    if sorted(by_number) != list(range(nxt)):
+        raise AuvguideError(f"the trial journal of {law} has gaps (trials {sorted(set(range(nxt)) - set(by_number))})")
+    FAIL, COMPLETE = optuna.trial.TrialState.FAIL, optuna.trial.TrialState.COMPLETE
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for n in range(nxt):
+            kind, r = by_number[n]
+            params = {k: float(v) for k, v in r["params"].items()}
+            if kind == "ask":
+                ft = optuna.trial.create_trial(state=FAIL, params=params, distributions=dist,
+                                               user_attrs={"interrupted": "left running by a process that stopped"})
+            elif r["state"] == "complete":
+                ft = optuna.trial.create_trial(state=COMPLETE, values=[float(v) for v in r["values"]], params=params,
+                                               distributions=dist, system_attrs=r.get("system_attrs") or {},
+                                               user_attrs={"cpu_s": r.get("cpu_s", math.nan)})
+            else:
+                ua = {"invalid": r.get("reason", "invalid"), "cpu_s": r.get("cpu_s", math.nan)}
+                if r.get("values_if_valid"):
+                    ua["values_if_valid"] = [float(v) for v in r["values_if_valid"]]
+                ft = optuna.trial.create_trial(state=FAIL, params=params, distributions=dist,
+                                               system_attrs=r.get("system_attrs") or {}, user_attrs=ua)
+            study.add_trial(ft)
+    return study, len(interrupted)
+
+
 def run_tune(spec: TuneSpec, out_dir, executor, *, resume: bool = False, trials: int | None = None,
              quiet: bool = False, figures: bool = True) -> TuneSummary:
     """Run (or continue) the studies of ``spec`` in ``out_dir`` on ``executor``; write the outputs."""
+    from auvguide.tune.storage import TrialLog
+
     optuna = _optuna()
     out = check_out_dir(out_dir, spec, resume)
     n_target = spec.trials if trials is None else int(trials)
@@ -138,25 +181,20 @@ def run_tune(spec: TuneSpec, out_dir, executor, *, resume: bool = False, trials:
         tmp = out / f".{MARKER}.tmp"
         tmp.write_text(json.dumps({"identity": spec.identity(), "spec": spec.to_doc()}, indent=2) + "\n")
         tmp.replace(marker)
-    storage = f"sqlite:///{(out / STORAGE).resolve()}"
+    journal = TrialLog(out / STORAGE)
+    try:
+        records = journal.load()
+    except ValueError as exc:
+        raise AuvguideError(str(exc)) from None
     t0 = time.perf_counter()
     summary = TuneSummary(out_dir=out, trials={}, evaluated={}, interrupted={}, wall_time_s=0.0,
                           executor=getattr(executor, "description", type(executor).__name__))
     studies = {}
     for i, law in enumerate(spec.laws):
-        study = optuna.create_study(study_name=law, storage=storage, directions=["minimize"] * len(spec.objectives),
-                                    sampler=_sampler(spec, i), load_if_exists=True)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
-            study.set_metric_names(list(spec.objectives))
-        stale = [t for t in study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,))]
-        for t in stale:
-            study._storage.set_trial_user_attr(t._trial_id, "interrupted", "left running by a process that stopped")
-            study.tell(t.number, state=optuna.trial.TrialState.FAIL)
-        summary.interrupted[law] = len(stale)
+        study, n_int = rebuild_study(spec, law, i, records)
+        summary.interrupted[law] = n_int
         studies[law] = study
-        evaluated = _drive(spec, law, study, executor, n_target, optuna, quiet)
-        summary.evaluated[law] = evaluated
+        summary.evaluated[law] = _drive(spec, law, study, executor, n_target, optuna, quiet, journal)
         summary.trials[law] = _finished(study, optuna)
     from auvguide.tune.report import write_outputs
 
@@ -189,7 +227,7 @@ def _collect(executor, tr: _Trial) -> list:
     return runs
 
 
-def _drive(spec: TuneSpec, law: str, study, executor, n_target: int, optuna, quiet: bool) -> int:
+def _drive(spec: TuneSpec, law: str, study, executor, n_target: int, optuna, quiet: bool, journal) -> int:
     """Ask, evaluate and tell trials until ``n_target`` are finished; returns how many it evaluated."""
     dist = _distributions(spec, law)
     seeds = list(range(spec.seeds))
@@ -207,6 +245,7 @@ def _drive(spec: TuneSpec, law: str, study, executor, n_target: int, optuna, qui
             while asked < todo and len({id(t) for t in flying.values()}) < width:
                 trial = study.ask(dist)
                 tr = _Trial(law=law, number=trial.number, values=dict(trial.params), trial=trial)
+                journal.append({"event": "ask", "law": law, "trial": trial.number, "params": tr.values})
                 _submit_trial(spec, executor, tr, gains_of(spec, law, tr.values), seeds)
                 for h in tr.handles:
                     flying[h] = tr
@@ -216,7 +255,11 @@ def _drive(spec: TuneSpec, law: str, study, executor, n_target: int, optuna, qui
                 tr = flying.pop(h, None)
                 if tr is None or any(x in flying for x in tr.handles):
                     continue
-                means, reason = aggregate(_collect(executor, tr), spec.objectives)
+                runs = _collect(executor, tr)
+                means, reason = aggregate(runs, spec.objectives)
+                cpu = math.fsum(float(r.get("cpu_s", 0.0)) for r in runs)
+                tr.trial.set_user_attr("cpu_s", cpu)
+                system_attrs = dict(study._storage.get_trial(tr.trial._trial_id).system_attrs)
                 if reason is None:
                     study.tell(tr.trial, means)
                 else:
@@ -224,18 +267,19 @@ def _drive(spec: TuneSpec, law: str, study, executor, n_target: int, optuna, qui
                     if means is not None:
                         tr.trial.set_user_attr("values_if_valid", [float(m) for m in means])
                     study.tell(tr.trial, state=optuna.trial.TrialState.FAIL)
+                journal.append({"event": "tell", "law": law, "trial": tr.number, "params": tr.values,
+                                "state": "complete" if reason is None else "invalid",
+                                "values": means if reason is None else None, "reason": reason,
+                                "values_if_valid": means if reason is not None else None,
+                                "system_attrs": system_attrs, "cpu_s": cpu})
                 done += 1
                 if done % step == 0 or done == todo:
                     _log(f"tune: {law}: {done}/{todo} trials", quiet)
     except BaseException:
+        # the trials in flight stay "asked" in the journal: a resumed tune marks them interrupted
         for tr in {id(t): t for t in flying.values()}.values():
             for h in tr.handles:
                 executor.cancel(h)
-            try:
-                tr.trial.set_user_attr("interrupted", "the tune was stopped while this trial ran")
-                study.tell(tr.trial, state=optuna.trial.TrialState.FAIL)
-            except Exception:  # noqa: BLE001 - best effort; a resumed tune marks it anyway
-                pass
         raise
     return done
 

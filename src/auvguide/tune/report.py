@@ -70,6 +70,7 @@ def write_outputs(spec: TuneSpec, out: Path, studies: dict, executor, *, figures
             vals = t.values if t.state == optuna.trial.TrialState.COMPLETE else t.user_attrs.get("values_if_valid")
             rows_trials.append({"law": law, "trial": t.number, "state": t.state.name.lower(),
                                 "reason": t.user_attrs.get("invalid", t.user_attrs.get("interrupted", "")),
+                                "cpu_s": t.user_attrs.get("cpu_s", math.nan),
                                 **(gains_of(spec, law, t.params) if t.params else {}),
                                 **{o: (vals[i] if vals else math.nan) for i, o in enumerate(objs)}})
 

@@ -8,6 +8,7 @@ scenario/gain set once and then only simulates (the per-process case cache).
 from __future__ import annotations
 
 import math
+import time
 from typing import Any, Mapping
 
 # per-run metrics the objectives are made of (auvguide.tune.spec.OBJECTIVES)
@@ -17,15 +18,19 @@ KEEP = ("completed", "diverged", "n_missed_waypoints", "rmse_cross_track_m", "rm
 
 
 def evaluate(scenario: Any, law: str, params: Mapping[str, float], seeds: list[int]) -> list[dict[str, float | str]]:
-    """Metrics (the :data:`KEEP` keys) of ``law`` with gains ``params`` on ``scenario`` for each seed."""
+    """Metrics (the :data:`KEEP` keys, and ``cpu_s``: the run's CPU time in this process) of ``law``
+    with gains ``params`` on ``scenario`` for each seed."""
     from auvguide.scenarios.runner import run_case
 
     overrides = {f"guidance.{k}": float(v) for k, v in params.items()}
     out: list[dict[str, float | str]] = []
     for seed in seeds:
+        c0 = time.process_time()
         try:
             m = run_case(scenario, law, overrides, int(seed))
-            out.append({k: float(m.get(k, math.nan)) for k in KEEP})
+            rec = {k: float(m.get(k, math.nan)) for k in KEEP}
+            rec["cpu_s"] = time.process_time() - c0
+            out.append(rec)
         except Exception as exc:  # noqa: BLE001 - a failing run is data for the trial
             out.append({"error": f"{type(exc).__name__}: {exc}"})
     return out
