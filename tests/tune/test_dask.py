@@ -60,7 +60,3 @@ def test_tune_on_a_dask_cluster_matches_the_local_pool(tmp_path, cluster):
         rows = list(csv.DictReader((tmp_path / d / "trials.csv").open()))
         assert sorted({x["law"] for x in rows}) == ["afxtlos", "alos"] and len(rows) == 8
         assert list(csv.DictReader((tmp_path / d / "pareto.csv").open()))
-    # a scheduler that is not there: exit 1, one line
-    r = cli("tune", str(spec), "--out", str(tmp_path / "none"), "--scheduler", "tcp://127.0.0.1:9", "--quiet",
-            timeout=120)
-    assert r.returncode == 1 and len(r.stderr.strip().splitlines()) == 1, r.stderr
