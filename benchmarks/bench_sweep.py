@@ -14,6 +14,8 @@ with its own disturbance draws). Printed per executor: wall time, runs/s, and tw
   when the cores are shared with other work;
 * wall - (sum of the in-worker run times) / workers: the time the workers were not running a run
   (start-up, scheduling, transfer). It does not grow when the machine is busy elsewhere.
+Before the sweeps, the per-run cost is split into the compiled closed-loop call (timed alone on the
+same seeds) and the rest of a run outside it (case lookup, current sampling, result wrapping, metrics).
 The Dask cluster is a ``distributed.LocalCluster`` on 127.0.0.1 (one single-threaded worker process
 per core), started and stopped here. Metrics of the two executors are compared run by run.
 ``--run-timeout S`` turns the per-run timeout on (no run should reach it): on the local pool the
@@ -44,6 +46,31 @@ def per_run_cost(spec: SweepSpec, n: int) -> float:
     for seed in range(n):
         t0 = time.perf_counter()
         fn(spec.scenario, run.law, dict(run.params), 10**6 + 1 + seed)
+        times.append(time.perf_counter() - t0)
+    return statistics.fmean(times)
+
+
+def compiled_loop_cost(scenario, law: str, params: dict, n: int) -> float:
+    """Mean time of the compiled closed-loop call alone for the seeds ``per_run_cost`` ran (same
+    arguments as ``run_plan`` builds; the current sampled outside the timed call)."""
+    import numpy as np
+
+    from auvguide.scenarios.runner import cached_case
+    from auvguide.sim.loop import INFO_N, compiled_loop
+    from auvguide.sim.result import N_CH
+
+    plan = cached_case(scenario, law, {f"guidance.{k}" if not k.startswith("guidance.") else k: v
+                                       for k, v in params.items()}).plan
+    loop = compiled_loop()
+    times = []
+    for seed in range(n):
+        cur = [np.ascontiguousarray(a, dtype=np.float64)
+               for a in plan.current.sample(plan.n_ticks, plan.h, np.random.default_rng(10**6 + 1 + seed))]
+        args = list(plan.args)
+        args[1], args[11] = args[1].copy(), args[11].copy()
+        rec = np.empty((N_CH, plan.n_rec_max))
+        t0 = time.perf_counter()
+        loop(plan.law.kernel, *args, *cur, rec, np.empty(plan.n_waypoints), np.empty_like(args[11]), np.zeros(INFO_N))
         times.append(time.perf_counter() - t0)
     return statistics.fmean(times)
 
@@ -80,7 +107,11 @@ def main(argv=None) -> int:
           f"({args.law}), {args.workers} workers, {available_cores()} cores, load average {load:.2f}, "
           f"run timeout {args.run_timeout if args.run_timeout is not None else 'none'}")
     cost = per_run_cost(spec, args.cost_runs)
-    print(f"per-run cost (this process, mean of {args.cost_runs} after warm-up): {cost * 1e3:.1f} ms")
+    print(f"per-run cost (this process, mean of {args.cost_runs} after warm-up): {cost * 1e3:.2f} ms")
+    if args.task == "run_case":
+        loop_cost = compiled_loop_cost(args.scenario, args.law, dict(spec.runs()[0].params), args.cost_runs)
+        print(f"  of which the compiled loop: {loop_cost * 1e3:.2f} ms; outside it (case lookup, current sampling, "
+              f"result wrapping, metrics): {(cost - loop_cost) * 1e3:.2f} ms per run")
 
     with tempfile.TemporaryDirectory(prefix="bench-sweep-") as tmp:
         tmp = Path(tmp)
