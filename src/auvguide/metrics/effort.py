@@ -90,7 +90,13 @@ def propeller_thrust_torque(n_rpm, V_a, vehicle=None) -> tuple[np.ndarray, np.nd
     veh = vehicle if vehicle is not None else R.Remus100Params()
     if not isinstance(veh, R.Remus100Params):
         raise ConfigError("vehicle", f"must be Remus100Params, got {type(veh).__name__}")
-    P = veh.to_kernel()
+    return thrust_torque_kernel_params(n_rpm, V_a, veh.to_kernel())
+
+
+def thrust_torque_kernel_params(n_rpm, V_a, P) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`propeller_thrust_torque` with the model's parameter vector ``P`` (``to_kernel()``)."""
+    from auvguide.vehicles import remus100 as R
+
     n = np.asarray(n_rpm, dtype=float)
     va = np.asarray(V_a, dtype=float)
     if n.shape != va.shape:

@@ -21,10 +21,10 @@ import numpy as np
 from auvguide.core.errors import ConfigError
 from auvguide.metrics.effort import (
     fin_activity,
-    propeller_thrust_torque,
     propulsive_energy,
     saturation_time,
     shaft_energy,
+    thrust_torque_kernel_params,
     water_relative_velocity,
 )
 from auvguide.metrics.signals import (
@@ -167,6 +167,37 @@ def _missed_waypoints(channels, n: int, wpts: np.ndarray, R: float, k_active: np
     return float(len(misses)), (min(misses) if misses else None)
 
 
+_VEHICLES: dict[int, tuple[Any, np.ndarray]] = {}
+
+
+def _vehicle_vector(vehicle):
+    """``(vehicle, vehicle.to_kernel())``, the vector kept per vehicle object (a sweep worker asks
+    for the same one every run); ``None`` = MSS HEAD."""
+    from auvguide.vehicles.remus100 import Remus100Params
+
+    if vehicle is None:
+        vehicle = _default_vehicle()
+    if not isinstance(vehicle, Remus100Params):
+        raise ConfigError("vehicle", f"must be Remus100Params, got {type(vehicle).__name__}")
+    hit = _VEHICLES.get(id(vehicle))
+    if hit is None or hit[0] is not vehicle:
+        if len(_VEHICLES) >= 16:
+            _VEHICLES.clear()
+        hit = _VEHICLES[id(vehicle)] = (vehicle, vehicle.to_kernel())
+    return hit
+
+
+_DEFAULT_VEHICLE: list = []
+
+
+def _default_vehicle():
+    if not _DEFAULT_VEHICLE:
+        from auvguide.vehicles.remus100 import Remus100Params
+
+        _DEFAULT_VEHICLE.append(Remus100Params())
+    return _DEFAULT_VEHICLE[0]
+
+
 def compute_metrics(
     channels: Mapping[str, Any],
     *,
@@ -264,10 +295,16 @@ def compute_metrics(
         t_first_miss_s=float(t[i_miss]) if i_miss is not None else math.nan,
         accepted_all=(1.0 if (completed and n_missed == 0) else 0.0) if not math.isnan(n_missed) else math.nan,
     )
-    ts = t[idx]
+    # the span is one contiguous range of samples (t increases): slices are views, not copies
+    sel = slice(int(idx[0]), int(idx[-1]) + 1)
+    ts = t[sel]
+    cache: dict[str, np.ndarray] = {}
 
     def get(name):
-        return _channel(channels, name, t.size)[idx]
+        a = cache.get(name)
+        if a is None:
+            a = cache[name] = _channel(channels, name, t.size)[sel]
+        return a
 
     def fill(fn):
         try:
@@ -339,13 +376,12 @@ def compute_metrics(
     def energy():
         from auvguide.vehicles import remus100 as R
 
-        veh = vehicle if vehicle is not None else R.Remus100Params()
-        P = veh.to_kernel()
+        veh, P = _vehicle_vector(vehicle)
         u_r, v_r, w_r = water_relative_velocity(get("u"), get("v"), get("w"), get("psi"), get("Vc"), get("betaVc"),
                                                 get("w_c"))
         n = get("n_rpm")
         speed = np.sqrt(u_r * u_r + v_r * v_r + w_r * w_r) if P[R.P_VA_REL] != 0.0 else get("U")
-        T, Q = propeller_thrust_torque(n, P[R.P_WAKE] * speed, veh)
+        T, Q = thrust_torque_kernel_params(n, P[R.P_WAKE] * speed, P)
         e_p = propulsive_energy(ts, T, u_r, float(P[R.P_TPROP]))
         e_s = shaft_energy(ts, np.clip(n, -P[R.P_NMAX], P[R.P_NMAX]), Q)
         out["energy_propulsive_J"] = e_p
