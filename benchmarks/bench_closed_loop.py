@@ -17,6 +17,8 @@ Columns:
   compile of the loop, integrator and model.
 * ``sim s / wall s``: best of ``--repeats`` end-to-end ``simulate`` calls (current sampling, config
   validation, the compiled loop, result assembly). ``us/step`` is the same figure per base step.
+* ``prepared``: best of ``--repeats`` ``run_plan`` calls on one ``prepare_loop`` plan (what a
+  Monte-Carlo sweep runs per seed: current sampling, the compiled loop, result assembly).
 
 One process, one thread (numba kernels are single-threaded; no parallel loops). Figures depend on the
 machine and its load; the development machine has 2 cores shared with other developers, so they are
@@ -50,7 +52,7 @@ def main(argv=None) -> int:
     from auvguide.environment import PaperCurrent
     from auvguide.guidance import law_names
     from auvguide.paths.switching import AcceptanceSphere
-    from auvguide.sim.loop import SimConfig, simulate
+    from auvguide.sim.loop import SimConfig, prepare_loop, run_plan, simulate
 
     t_import = time.perf_counter() - t_import
     waypoints = [[0, 0, 0], [-5, 50, 2.5], [-25, 150, 25], [0, 240, 25], [25, 325, 12.5], [12.5, 450, 2.5], [5, 550, 7.5]]
@@ -67,7 +69,8 @@ def main(argv=None) -> int:
           f"{', cold cache' if args.cold else ''}; RK4, h = 0.05 s, guidance/autopilots 10 Hz, "
           f"t_max = {args.t_max:g} s, best of {args.repeats}")
     print(f"import time: {t_import:.2f} s (python {sys.version.split()[0]})")
-    print(f"{'law':14s} {'first call (s)':>14s} {'status':>10s} {'sim s':>8s} {'wall s':>8s} {'sim s / wall s':>15s} {'us/step':>8s}")
+    print(f"{'law':14s} {'first call (s)':>14s} {'status':>10s} {'sim s':>8s} {'wall s':>8s} {'sim s / wall s':>15s} "
+          f"{'us/step':>8s} {'prepared':>9s}")
     for name in args.laws or law_names():
         t0 = time.perf_counter()
         r = run(name)
@@ -79,7 +82,15 @@ def main(argv=None) -> int:
             best = min(best, time.perf_counter() - t0)
         steps = r.meta["steps"]
         sim_s = steps * cfg.h
-        print(f"{name:14s} {first:14.2f} {r.status:>10s} {sim_s:8.1f} {best:8.4f} {sim_s / best:15.0f} {best / steps * 1e6:8.2f}")
+        plan = prepare_loop(waypoints, name, config=cfg, autopilot=autopilot, switching=AcceptanceSphere(R=4.0),
+                            current=current)
+        best_p = float("inf")
+        for _ in range(max(1, args.repeats)):
+            t0 = time.perf_counter()
+            run_plan(plan, np.random.default_rng(1))
+            best_p = min(best_p, time.perf_counter() - t0)
+        print(f"{name:14s} {first:14.2f} {r.status:>10s} {sim_s:8.1f} {best:8.4f} {sim_s / best:15.0f} "
+              f"{best / steps * 1e6:8.2f} {sim_s / best_p:9.0f}")
     return 0
 
 
