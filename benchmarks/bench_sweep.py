@@ -38,15 +38,21 @@ from auvguide.sweep.spec import resolve_task
 from auvguide.sweep.testing import TASK as SYNTHETIC_TASK
 
 
+CPU_TIMES: dict[str, float] = {}  # the same means in CPU time of this process (less sensitive to load)
+
+
 def per_run_cost(spec: SweepSpec, n: int) -> float:
     fn = resolve_task(spec.task)
     run = spec.runs()[0]
     fn(spec.scenario, run.law, dict(run.params), 10**6)  # warm-up: numba cache load, imports
-    times = []
+    times, cpu = [], []
     for seed in range(n):
+        c0 = time.process_time()
         t0 = time.perf_counter()
         fn(spec.scenario, run.law, dict(run.params), 10**6 + 1 + seed)
         times.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
+    CPU_TIMES["run"] = statistics.fmean(cpu)
     return statistics.fmean(times)
 
 
@@ -62,16 +68,19 @@ def compiled_loop_cost(scenario, law: str, params: dict, n: int) -> float:
     plan = cached_case(scenario, law, {f"guidance.{k}" if not k.startswith("guidance.") else k: v
                                        for k, v in params.items()}).plan
     loop = compiled_loop()
-    times = []
+    times, cpu = [], []
     for seed in range(n):
         cur = [np.ascontiguousarray(a, dtype=np.float64)
                for a in plan.current.sample(plan.n_ticks, plan.h, np.random.default_rng(10**6 + 1 + seed))]
         args = list(plan.args)
         args[1], args[11] = args[1].copy(), args[11].copy()
         rec = np.empty((N_CH, plan.n_rec_max))
+        c0 = time.process_time()
         t0 = time.perf_counter()
         loop(plan.law.kernel, *args, *cur, rec, np.empty(plan.n_waypoints), np.empty_like(args[11]), np.zeros(INFO_N))
         times.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
+    CPU_TIMES["loop"] = statistics.fmean(cpu)
     return statistics.fmean(times)
 
 
@@ -112,6 +121,8 @@ def main(argv=None) -> int:
         loop_cost = compiled_loop_cost(args.scenario, args.law, dict(spec.runs()[0].params), args.cost_runs)
         print(f"  of which the compiled loop: {loop_cost * 1e3:.2f} ms; outside it (case lookup, current sampling, "
               f"result wrapping, metrics): {(cost - loop_cost) * 1e3:.2f} ms per run")
+        print(f"  in CPU time of this process: run {CPU_TIMES['run'] * 1e3:.2f} ms, compiled loop "
+              f"{CPU_TIMES['loop'] * 1e3:.2f} ms, outside it {(CPU_TIMES['run'] - CPU_TIMES['loop']) * 1e3:.2f} ms")
 
     with tempfile.TemporaryDirectory(prefix="bench-sweep-") as tmp:
         tmp = Path(tmp)
