@@ -136,10 +136,12 @@ def test_default_figures_leave_out_the_bookkeeping_keys():
         "settling_time_cross_track_s", "settling_time_vertical_track_s", "n_missed_waypoints",
         "tv_delta_r_rad", "tv_delta_s_rad", "tv_psi_d_rad", "tv_theta_d_rad",
         "rms_delta_r_rad", "rms_delta_s_rad", "rms_rate_psi_d_rad_s", "rms_rate_theta_d_rad_s", "rms_theta_d_rad",
+        "fin_activity_delta_r_rad", "fin_activity_delta_s_rad", "t_saturated_delta_r_s", "t_saturated_delta_s_s",
+        "energy_propulsive_J", "energy_shaft_J",
     ]
     left_out = set(available) - set(chosen)
     assert left_out == {"completed", "t_complete_s", "t_end_s", "t_first_miss_s", "accepted_all", "span_start_s",
-                        "span_end_s", "n_samples", "n_crab_samples", "diverged"}
+                        "span_end_s", "n_samples", "n_crab_samples", "diverged", "propulsive_efficiency"}
     assert figure_metrics(["b_x", "a_y"]) == []  # another task's metrics: choose with metrics=...
 
 

@@ -58,6 +58,7 @@ DEFAULT_FIGURE_METRICS = (
     "settling_time_*",                                      # settling of the track errors
     "n_missed_waypoints",
     "tv_*", "rms_*",                                        # control effort
+    "fin_activity_*", "t_saturated_*", "energy_*",          # effort and energy (docs/metrics.md)
 )
 
 
