@@ -200,7 +200,8 @@ def front_figures(spec: TuneSpec, tmp: Path, pareto_rows, paper_rows, compromise
                 if r["law"] == law:
                     ax.scatter([r[eff]], [r[track]], s=120, facecolor="none", edgecolor=c, linewidth=2, zorder=6)
         ax.set_xlabel(eff)
-        ax.set_ylabel(track)
+        ax.set_ylabel(f"{track} (log scale)")
+        ax.set_yscale("log")
         ax.set_title(f"{spec.name}: {track} against {eff} (ringed: compromise)", fontsize=9)
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=7)
