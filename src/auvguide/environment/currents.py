@@ -226,7 +226,7 @@ def _mss_demo_kernel(n, h, k_V, k_beta, w_V, w_beta, Vc_d, beta_d, Vc0, beta0, s
 
 @dataclass(frozen=True)
 class MSSDemoCurrent:
-    """The current of MSS ``SIMremus100`` control method 4 (``shared/docs/mss-notes.md`` 2.5).
+    """The current of MSS ``SIMremus100`` control method 4 (``CRAFT/AUV/SIMremus100.m``).
 
     Every step ``i`` (``t_i = i h``): ``Vc = 0.5`` for ``t_i <= 800`` s, afterwards
     ``Vc <- e^{-h w_V} Vc + (1 - e^{-h w_V}) 0.65``; ``betaVc = 150 deg`` for ``t_i <= 500`` s,
@@ -263,6 +263,35 @@ class MSSDemoCurrent:
             0.001 if head else math.radians(1.0) / 20.0, 0.002, nz, Vc, beta,
         )
         return CurrentSeries(Vc, beta, np.full(n, self.w_c))
+
+
+@njit
+def _paper_held_kernel(per, k_c, m_v, s_v, beta_after, s_b, z_v, z_b, u_w, vertical, zero_mean, mid, sign,
+                       conv_from, Vc, beta, w):
+    """:class:`PaperCurrent` with white noise held over ``per`` base steps: fills ``Vc`` and ``beta``
+    from tick ``k_c`` on (before it they hold the initial values), wraps ``beta`` to MSS's
+    'towards' direction in [-pi, pi) and fills ``w`` from the uniform draws ``u_w`` (zero when
+    ``vertical`` is false). Element for element the same arithmetic as the numpy expressions of
+    :meth:`PaperCurrent.sample` for the other options."""
+    n = Vc.shape[0]
+    two_pi = 2.0 * math.pi
+    for i in range(n):
+        j = i // per
+        if i >= k_c:
+            v = m_v + s_v * z_v[j]
+            Vc[i] = v if v >= 0.0 or v != v else 0.0
+            beta[i] = beta_after + s_b * z_b[j]
+        b = beta[i]
+        if conv_from:
+            b = b + math.pi
+        beta[i] = (b + math.pi) % two_pi - math.pi
+        if vertical:
+            wv = u_w[j]
+            if zero_mean:
+                wv = wv - mid
+            w[i] = sign * wv
+        else:
+            w[i] = sign * 0.0
 
 
 PAPER_SPEED_READINGS = ("added", "new-mean")
@@ -385,6 +414,20 @@ class PaperCurrent:
                                     -math.inf, math.inf, out_b)
                 Vc[k_c:] = out_v
                 beta[k_c:] = out_b
+        elif self.vertical in ("uniform-current", "zero-mean-uniform", "none"):
+            # compiled fill of the held samples: the same draws in the same order, the same arithmetic
+            z_v = rng.standard_normal(n_samp)
+            z_b = rng.standard_normal(n_samp)
+            if self.vertical == "none":
+                u_w = np.zeros(0)
+            else:
+                u_w = rng.uniform(self.vertical_low, self.vertical_high, n_samp)
+            w = np.empty(n)
+            _paper_held_kernel(per, k_c, m_v, self.speed_std, self.betaVc_after, s_b, z_v, z_b, u_w,
+                               self.vertical != "none", self.vertical == "zero-mean-uniform",
+                               0.5 * (self.vertical_low + self.vertical_high), self.vertical_sign,
+                               self.convention == "from", Vc, beta, w)
+            return CurrentSeries(Vc, beta, w)
         else:
             z_v = rng.standard_normal(n_samp)
             z_b = rng.standard_normal(n_samp)
