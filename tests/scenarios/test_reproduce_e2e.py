@@ -82,7 +82,10 @@ def test_unknown_key_and_too_few_waypoints(tmp_path):
 def test_run_writes_trace_metrics_and_figures(tmp_path):
     out = tmp_path / "run"
     r = cli("run", "paper/straight-v1", "--guidance", "afxtlos", "--seed", "3", "--set", "sim.t_max_s=60", "--out", str(out), cwd=tmp_path)
-    assert r.returncode == 0, r.stderr
+    # a run that did not complete the path exits 1 with one line, and its files are written whole
+    assert r.returncode == 1, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "did not complete the path by t = 60.0 s" in lines[0] and "timeout" in lines[0]
     m = json.loads((out / "metrics.json").read_text())
     assert m["law"] == "afxtlos" and m["seed"] == 3 and m["status"] == "timeout"
     assert m["metrics"]["completed"] == 0.0 and m["metrics"]["t_end_s"] == pytest.approx(60.0, abs=0.11)
@@ -96,7 +99,7 @@ def test_example_config_and_list(tmp_path):
     f = tmp_path / "ex.toml"
     f.write_text(r.stdout)
     r2 = cli("run", str(f), "--guidance", "los", "--set", "sim.t_max_s=20", "--out", str(tmp_path / "o"), cwd=tmp_path)
-    assert r2.returncode == 0, r2.stderr
+    assert r2.returncode == 1 and "status timeout" in r2.stderr, r2.stderr
     r3 = cli("list", cwd=tmp_path)
     names = {line.split()[0] for line in r3.stdout.splitlines() if line.startswith("  ")}
     assert {"los", "ilos", "alos", "fxtlos", "afxtlos", "tvld-afxtlos", "paper/straight-v1", "paper/curved-v1"} <= names

@@ -25,7 +25,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from auvguide.core.errors import ConfigError
-from auvguide.scenarios.output import staged_output
+from auvguide.scenarios.output import OutputDir, check_output_dir
 from auvguide.scenarios.schema import Scenario, law_params_from_table, parse_scenario
 
 _DEG = math.pi / 180.0
@@ -283,26 +283,51 @@ def run_case(scenario, law: str, overrides: Mapping[str, Any], seed: int) -> dic
     return m
 
 
-def run_to_directory(scenario, out_dir, *, law: str | None = None, seed: int = 0, overrides=None) -> dict:
-    """``auvguide run``: trace (Parquet), metrics.json, waypoints.csv and the six figure panels."""
-    from auvguide.plotting.figures import paper_figures, save_figures
+def run_to_directory(scenario, out_dir, *, law: str | None = None, seed: int = 0, overrides=None,
+                     figures: bool = True, traces: bool = True, force: bool = False, command: str = "") -> dict:
+    """``auvguide run``: trace (Parquet), metrics.json, waypoints.csv and the six figure panels.
 
+    ``out_dir`` (a path or a checked :class:`~auvguide.scenarios.output.OutputDir`) is checked and the case
+    validated before the run starts; the files are staged and committed whole (see
+    :mod:`auvguide.scenarios.output`). The returned summary (= metrics.json) has the run's ``status``:
+    a ``"diverged"`` or ``"timeout"`` run is written too (its metrics count up to its last sample) and
+    the CLI exits 1 for it.
+    """
+    import time
+
+    from auvguide.core import jsonio
+
+    t0 = time.perf_counter()
+    od = out_dir if isinstance(out_dir, OutputDir) else check_output_dir(
+        out_dir, "run", force=force, argv=command or "auvguide run")
     case = prepare_case(scenario, law, overrides)
-    with staged_output(out_dir) as tmp:
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ConfigError("--seed", f"must be an integer >= 0, got {seed!r}")
+    if figures:
+        from auvguide.plotting.figures import paper_figures, save_figures
+    with od.staged() as tmp:
         result = simulate_prepared(case, seed)
         metrics = case_metrics(case, result)
-        (tmp / "traces").mkdir()
-        result.save(tmp / "traces" / f"{case.law_name}_seed{seed}.parquet")
+        if traces:
+            (tmp / "traces").mkdir()
+            result.save(tmp / "traces" / f"{case.law_name}_seed{seed}.parquet")
         np.savetxt(tmp / "waypoints.csv", case.waypoints, delimiter=",", header="x_m,y_m,z_m", comments="")
+        if figures:
+            save_figures(paper_figures({case.law_name: result}, case.waypoints, title=f"{case.scenario_id} {case.law_name}"), tmp, "run")
+        t_end = float(result.t[-1]) if len(result.t) else 0.0
         summary = {
             "scenario": case.scenario_id,
             "law": case.law_name,
-            "seed": seed,
+            "seed": int(seed),
             "status": result.status,
             "t_complete_s": result.t_complete,
+            "t_end_s": t_end,
             "overrides": dict(case.overrides),
+            "figures": bool(figures),
+            "traces": bool(traces),
+            "wall_time_s": time.perf_counter() - t0,
             "metrics": metrics,
         }
-        (tmp / "metrics.json").write_text(json.dumps(summary, indent=2, allow_nan=True) + "\n")
-        save_figures(paper_figures({case.law_name: result}, case.waypoints, title=f"{case.scenario_id} {case.law_name}"), tmp, "run")
+        (tmp / "metrics.json").write_text(jsonio.dumps(summary))
+    summary["wall_time_s"] = time.perf_counter() - t0
     return summary

@@ -215,8 +215,8 @@ class PidSpec:
 
 @dataclass(frozen=True)
 class SpeedSpec:
-    kind: str = _doc("'speed-pi' (PI loop on surge speed) or 'rpm' (fixed propeller rpm with MSS's ramp)", default="speed-pi")
-    u_d_m_s: float = _doc("desired surge speed (m/s) for 'speed-pi'", default=2.0)
+    kind: str = _doc("'speed-pi' (PI loop on the speed U = |[u v w]|) or 'rpm' (fixed propeller rpm with MSS's ramp)", default="speed-pi")
+    u_d_m_s: float = _doc("desired speed U = |[u v w]| (m/s) for 'speed-pi' (the body velocity's norm, not the surge u alone)", default=2.0)
     n_rpm: float = _doc("propeller speed (rpm) for 'rpm'", default=1200.0)
 
     def __post_init__(self):
@@ -228,7 +228,7 @@ class SpeedSpec:
 
 @dataclass(frozen=True)
 class AutopilotSpec:
-    rate_hz: float = _doc("autopilot rate (Hz); must divide the base rate 1/h", default=20.0)
+    rate_hz: float = _doc("autopilot rate (Hz); 1/(sim.h_s * rate_hz) must be a whole number of steps", default=20.0)
     fin_limit_deg: float = _doc("rudder and stern-plane limit (deg)", default=20.0)
     los_observer: bool = _doc("filter the guidance commands through MSS's LOS observer", default=False)
     los_observer_K_f: float = _doc("LOS observer gain K_f (1/s)", default=0.5)
@@ -339,14 +339,24 @@ class Scenario:
             if not isinstance(table, Mapping):
                 raise ConfigError(f"guidance.{name}", "must be a table of parameter values")
 
+        ticks = 1.0 / (self.sim.h_s * self.autopilot.rate_hz)
+        if abs(ticks - round(ticks)) > 1e-9 or round(ticks) < 1:
+            raise ConfigError("autopilot.rate_hz", f"1/(sim.h_s * rate_hz) must be a whole number of steps, got {ticks:g}")
+
     @property
     def id(self) -> str:
         return self.scenario.id
 
 
 def parse_scenario(data: Mapping[str, Any]) -> Scenario:
-    """Validate a parsed TOML document into a :class:`Scenario`."""
-    return from_mapping(Scenario, data, "")
+    """Validate a parsed TOML document into a :class:`Scenario`.
+
+    The ``[path]`` table is required: a file without it (an empty file, say) is refused rather than run on
+    a default path the user never wrote."""
+    scenario = from_mapping(Scenario, data, "")  # unknown keys and bad values first
+    if "path" not in data:
+        raise ConfigError("path", "missing: a scenario must define its [path] table (see `auvguide example-config`)")
+    return scenario
 
 
 def load_scenario_file(path: str | Path) -> Scenario:
@@ -406,21 +416,28 @@ def _toml_value(v: Any) -> str:
 def example_toml(base: Scenario | None = None) -> str:
     """A complete, commented scenario file generated from the schema (every key, its unit and meaning).
 
-    ``base`` supplies the values (default: ``paper/straight-v1``'s settings are not assumed; the schema's
-    defaults with the paper's straight waypoints are used).
+    ``base`` supplies the values. By default they are the settings of ``paper/straight-v1`` (the paper's
+    straight path, as ``auvguide reproduce straight`` runs it), with AFxTLOS as the first law, so that
+    ``auvguide run THIS_FILE`` runs AFxTLOS and ``--set guidance.k1=2`` sets its gain k1.
     """
+    import dataclasses
+
     if base is None:
-        base = Scenario(
-            scenario=ScenarioInfo(id="custom/example-v1", description="example: the paper's straight path"),
-            path=PathSpec(waypoints_ned_m=((0, 0, 0), (-5, 50, 2.5), (-25, 150, 25), (0, 240, 25), (25, 325, 12.5), (12.5, 450, 2.5), (5, 550, 7.5))),
-            laws=(),
+        from auvguide.scenarios.catalogue import load_scenario
+
+        paper = load_scenario("paper/straight-v1")
+        base = dataclasses.replace(
+            paper,
+            scenario=ScenarioInfo(id="custom/example-v1",
+                                  description="example: the settings of paper/straight-v1 (the paper's straight path)"),
+            laws=("afxtlos", "alos", "tvld-afxtlos"),
         )
     lines = [
         "# auvguide scenario file (TOML). Every key carries its unit in its name; angles in degrees here only.",
-        "# Run it with: auvguide run THIS_FILE --guidance afxtlos --seed 0 --out out/run",
+        "# Run it with: auvguide run THIS_FILE --seed 0 --out out/run   (the first law below unless --guidance NAME)",
         "",
-        "# laws that `reproduce`-style studies run by default",
-        'laws = ["alos", "afxtlos", "tvld-afxtlos"]',
+        "# laws of this scenario: `auvguide run` runs the first one unless --guidance names another",
+        f"laws = {_toml_value(list(base.laws))}",
         "",
     ]
 
@@ -444,12 +461,12 @@ def example_toml(base: Scenario | None = None) -> str:
             section(getattr(base, f.name), f.name)
     lines += [
         "# Guidance gains: one table per law; keys are the law's parameter names (SI units, radians),",
-        "# or <name>_deg for angles in degrees. Omitted keys keep the law's defaults (the paper's table).",
+        "# or <name>_deg for angles in degrees. Omitted keys keep the law's defaults (the paper's Table I).",
         "# `auvguide list` shows the laws; their parameters are documented in docs/guidance.md.",
-        "[guidance.afxtlos]",
-        "k1 = 1.0",
-        "k2 = 1.0",
-        "mu = 2.0",
-        "",
     ]
+    for law in base.laws:
+        table = dict(base.guidance.get(law, {}))
+        lines.append(f"[guidance.{law}]")
+        lines += [f"{k} = {_toml_value(v)}" for k, v in table.items()]
+        lines.append("")
     return "\n".join(lines)
