@@ -48,6 +48,20 @@ def _new(fig, nrows=1, ncols=1, figsize=(7.0, 4.5), **kw):
     return fig, axes
 
 
+def _equal_3d(ax, point_sets) -> None:
+    """One metre is the same length on the three axes (East, North, Down): limits span each axis's data,
+    and the box's sides are in proportion to those spans."""
+    pts = np.concatenate([np.asarray(p, dtype=float).reshape(-1, 3) for p in point_sets if len(p)])
+    pts = pts[np.all(np.isfinite(pts), axis=1)]
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    span = np.maximum(hi - lo, 1e-3 * max(float(np.max(hi - lo)), 1.0))
+    pad = 0.02 * span
+    ax.set_xlim(lo[1] - pad[1], hi[1] + pad[1])
+    ax.set_ylim(lo[0] - pad[0], hi[0] + pad[0])
+    ax.set_zlim(lo[2] - pad[2], hi[2] + pad[2])
+    ax.set_box_aspect((span[1], span[0], span[2]))
+
+
 def fig_path3d(runs: Mapping, waypoints, fig: Figure | None = None, title: str = "") -> Figure:
     """(a) 3-D path: North, East, Down (depth axis inverted), waypoints marked."""
     if fig is None:
@@ -61,6 +75,7 @@ def fig_path3d(runs: Mapping, waypoints, fig: Figure | None = None, title: str =
     ax.set_xlabel("East (m)")
     ax.set_ylabel("North (m)")
     ax.set_zlabel("Down (m)")
+    _equal_3d(ax, [wp] + [np.column_stack([np.asarray(r["x"]), np.asarray(r["y"]), np.asarray(r["z"])]) for r in runs.values()])
     ax.invert_zaxis()
     ax.view_init(elev=25, azim=-60)
     ax.legend(loc="upper left", fontsize=8)
@@ -153,9 +168,34 @@ def fig_commands(runs: Mapping, fig: Figure | None = None, title: str = "") -> F
 
 
 def fig_lookahead(runs: Mapping, fig: Figure | None = None, title: str = "") -> Figure:
-    """(f) horizontal and vertical look-ahead distances used by each law."""
-    return _two_rows(runs, fig, "Delta_h", "Delta_v", ("$\\Delta_h$ (m)", "$\\Delta_v$ (m)"),
-                     title or "look-ahead distances", figsize=(8.0, 5.0))
+    """(f) horizontal and vertical look-ahead distances used by each law.
+
+    Laws with the same constant look-ahead (ALOS and AFxTLOS both use 20 m) would draw the same line:
+    earlier laws are drawn wider and dashed underneath later ones, and a constant distance is written in
+    the legend, so that no law hides another."""
+    fig, axes = _new(fig, 2, 1, figsize=(8.0, 5.0), sharex=True)
+    n = max(len(runs), 1)
+    dashes = [(None, None), (6, 3), (2, 2), (8, 2, 2, 2), (1, 1)]
+    for ax, name in ((axes[0, 0], "Delta_h"), (axes[1, 0], "Delta_v")):
+        for i, (label, r) in enumerate(runs.items()):
+            st = style_for(label, i)
+            st.pop("linestyle", None)
+            y = np.asarray(r[name], dtype=float)
+            fin = y[np.isfinite(y)]
+            text = label
+            if fin.size and np.ptp(fin) < 1e-9:
+                text = f"{label} (constant {fin[0]:.3g} m)"
+            d = dashes[i % len(dashes)]
+            line, = ax.plot(r["t"], y, lw=1.2 + 2.0 * (n - 1 - i) / max(n - 1, 1), label=text, zorder=2 + i, **st)
+            if d[0] is not None:
+                line.set_dashes(d)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    axes[0, 0].set_ylabel("$\\Delta_h$ (m)")
+    axes[1, 0].set_ylabel("$\\Delta_v$ (m)")
+    axes[1, 0].set_xlabel("time (s)")
+    axes[0, 0].set_title(title or "look-ahead distances")
+    return fig
 
 
 def paper_figures(runs: Mapping, waypoints, title: str = "") -> dict[str, Figure]:
