@@ -19,7 +19,8 @@ def register(sub) -> None:
     p.add_argument("experiment", choices=["straight", "curved", "field"],
                    help="straight / curved: the simulation study; field: the field protocol (four-waypoint mission, "
                    "two days of disturbances) run in simulation through the backseat driver and a simulated frontseat")
-    p.add_argument("--seeds", type=int, default=1, help="number of disturbance seeds (default 1); for field: missions per day and law")
+    p.add_argument("--seeds", "--runs", dest="seeds", type=int, default=1,
+                   help="number of disturbance seeds (default 1); for field: missions per day and law (--runs)")
     p.add_argument("--guidance", action="append", default=None, metavar="NAME", help="law to run in addition (repeatable)")
     p.add_argument("--only", action="store_true", help="run only the laws given with --guidance")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
