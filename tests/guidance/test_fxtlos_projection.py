@@ -1,6 +1,6 @@
 """The adaptive laws' estimates never leave the projection bound, for any error sequence and steps.
 
-Forward Euler with the smooth projection (eq. AFxTLOS-projection): each step changes an estimate by
+Forward Euler with the smooth projection (eq. (27)): each step changes an estimate by
 at most ``delta = dt gamma Delta`` (``|Delta tau / sqrt(Delta^2 + tau^2)| < Delta``). By induction:
 
 * always ``|hat| <= M + epsilon + delta_max`` (once beyond ``M_hat = M + epsilon`` the outward update is

@@ -32,7 +32,7 @@ def test_on_path_with_exact_crab_moves_along_the_path():
 
 def test_amplitude_mode_horizontal_speed():
     r = simulate("fxtlos", SEG, duration=20.0, p0=(0, 0, 30.0), U_v=2.0, alpha=0.05, beta=0.2, speed_mode="amplitude")
-    expected = 2.0 * np.cos(r["theta"] - 0.05) / math.cos(0.2)  # eq. Uh_1
+    expected = 2.0 * np.cos(r["theta"] - 0.05) / math.cos(0.2)  # eq. (13)
     np.testing.assert_allclose(r["U_h"], expected, rtol=1e-12)
     np.testing.assert_allclose(r["U"], np.hypot(r["U_h"], 2.0 * np.sin(r["theta"] - 0.05)), rtol=1e-12)
 

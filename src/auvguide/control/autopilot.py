@@ -3,7 +3,7 @@
 ``AutopilotConfig`` is a frozen value; :meth:`AutopilotConfig.mss_method4` is the HEAD MSS 3-D ALOS
 demo (integral SMC, HEAD pitch PID, LOS observers on both angles with the yaw rate clipped to 5 deg/s,
 rpm ramp 0.1 rpm/step) and :meth:`AutopilotConfig.paper` the paper's setting (PID on both angles,
-eqs. (vertical_pid)/(horizontal_pid), speed held near 2 m/s, no observer).
+eqs. (37)/(38)), speed held near 2 m/s, no observer).
 
 ``desired_rate`` says where the derivative terms of the paper-form PIDs and the SMC's ``r_d`` get the
 desired rate from:

@@ -1,4 +1,4 @@
-"""Heading autopilots on the rudder: PID (paper eq. (horizontal_pid), or the MSS 2024 form) and MSS's
+"""Heading autopilots on the rudder: PID (paper eq. (38), or the MSS 2024 form) and MSS's
 integral sliding-mode controller (``GNC/integralSMCheading.m``).
 
 Both share one kernel layout (``HEADING_P_N`` floats, entry 0 = controller type) so the closed loop
@@ -13,7 +13,7 @@ takes either through :func:`heading_kernel`. Both keep one integral state,
 ``psi_dot = (q sin(phi) + r cos(phi)) / cos(theta)`` and the desired rate from the caller);
 ``derivative="mss"``: ``D = r`` (MSS v2024-04 ``SimRemus100ALOS``). Presets: :meth:`HeadingPIDParams.mss_2024`
 (K_p = m66 w_b^2 = 1.875, K_d = 2 m66 w_b = 7.5, K_i = K_p w_b / 10 = 0.09375; m66 = 7.5, w_b = 0.5) and
-:meth:`HeadingPIDParams.reproduction` (K_p = 5, K_d = 2, K_i = 0.3, ``shared/docs/reproduction-notes.md``).
+:meth:`HeadingPIDParams.reproduction` (K_p = 5, K_d = 2, K_i = 0.3; docs/reproduction.md says why).
 A positive ``delta_r`` gives a positive yaw acceleration on the MSS REMUS model.
 
 **Integral SMC** (``IntegralSMCParams``; Fossen 2021 eq. 16.479, MSS ``integralSMCheading``)::
@@ -87,8 +87,7 @@ def heading_kernel(hp, psi, psi_d, r, psi_dot, psi_d_dot, a_d, psi_int):
 
 @dataclass(frozen=True)
 class HeadingPIDParams:
-    """Heading PID gains: ``Kp`` (k_{p_h}, 1), ``Kd`` (k_{d_h}, s), ``Ki`` (k_{i_h}, 1/s), eq.
-    (horizontal_pid); ``delta_max`` (rad) rudder limit; ``derivative`` ``"paper"`` or ``"mss"``."""
+    """Heading PID gains: ``Kp`` (k_{p_h}, 1), ``Kd`` (k_{d_h}, s), ``Ki`` (k_{i_h}, 1/s), eq. (38); ``delta_max`` (rad) rudder limit; ``derivative`` ``"paper"`` or ``"mss"``."""
 
     Kp: float = 5.0
     Kd: float = 2.0
@@ -113,7 +112,7 @@ class HeadingPIDParams:
 
     @classmethod
     def reproduction(cls, **kw) -> "HeadingPIDParams":
-        """K_p = 5, K_d = 2, K_i = 0.3 (reproduction notes: omega_n ~ 2.6 rad/s, zeta ~ 0.7), 20 deg."""
+        """K_p = 5, K_d = 2, K_i = 0.3 (omega_n ~ 2.6 rad/s, zeta ~ 0.7 on the HEAD model; docs/reproduction.md), 20 deg."""
         base = dict(Kp=5.0, Kd=2.0, Ki=0.3, delta_max=math.radians(20.0), derivative="paper")
         base.update(kw)
         return cls(**base)

@@ -6,7 +6,8 @@
     rate_{k+1}  = angle_{k+1} - xi_{k+1}
 
 The "rate" is the filtered differentiator ``T_f s / (T_f s + 1)`` applied to the angle, i.e. a
-``T_f``-scaled derivative (``shared/docs/mss-notes.md`` 3.2, checklist 4), reproduced as MSS has it.
+``T_f``-scaled derivative (MSS ``GNC/LOSobserver.m``: the rate output is not a true
+derivative but one scaled by ``T_f``), reproduced as MSS has it.
 The angle is not wrapped (the autopilots wrap the error). Versions (``version``):
 
 | version     | T_f                                | differentiator input ``a`` |

@@ -1,4 +1,4 @@
-"""Pitch autopilot on the stern plane (PID), paper eq. (vertical_pid) and the MSS demo form.
+"""Pitch autopilot on the stern plane (PID), paper eq. (37) and the MSS demo form.
 
     delta_s = sat(-K_p wrap(theta - theta_d) - K_d D - K_i theta_int - K_w w,  delta_max)
     theta_int_{k+1} = theta_int_k + dt wrap(theta_k - theta_d)
@@ -6,12 +6,12 @@
 with the derivative term ``D``:
 
 * ``derivative="mss"`` (MSS ``SIMremus100``): ``D = q`` (body pitch rate; the desired rate is not used);
-* ``derivative="paper"`` (eq. (vertical_pid)): ``D = theta_dot - theta_d_dot`` with the Euler-angle
+* ``derivative="paper"`` (eq. (37)): ``D = theta_dot - theta_d_dot`` with the Euler-angle
   rate ``theta_dot = q cos(phi) - r sin(phi)`` and the desired rate supplied by the caller (the LOS
   observer's rate output, or a difference of the reference; the closed loop chooses).
 
 Sign: this is MSS's controller output. The closed loop sends ``-delta_s`` to the REMUS model (MSS since
-2024-06, ``shared/docs/mss-notes.md`` 1.3), in which a positive stern-plane angle pitches the nose down;
+2024-06, ``remus100.m``), in which a positive stern-plane angle pitches the nose down;
 so through the loop a positive controller ``delta_s`` pitches the nose *up* (theta < theta_d gives
 delta_s > 0).
 
@@ -60,7 +60,7 @@ def pitch_pid_kernel(pp, theta, theta_d, q, theta_dot, theta_d_dot, w, theta_int
 class PitchPIDParams:
     """Pitch PID gains.
 
-    ``Kp`` (k_{p_v}, 1), ``Kd`` (k_{d_v}, s), ``Ki`` (k_{i_v}, 1/s): eq. (vertical_pid);
+    ``Kp`` (k_{p_v}, 1), ``Kd`` (k_{d_v}, s), ``Ki`` (k_{i_v}, 1/s): eq. (37);
     ``K_w`` (s/m) heave-velocity feedback of MSS v2024-11 (0 = off); ``delta_max`` (rad) stern-plane
     limit; ``derivative`` ``"mss"`` (-K_d q) or ``"paper"`` (-K_d (theta_dot - theta_d_dot)).
     """

@@ -10,7 +10,7 @@ so n chatters between about 1300.0 and 1300.1, as in MSS (reproduced on purpose)
 clamped to ``[n_min, n_max]``; the integral is frozen while the clamp holds against it (anti-windup).
 ``U_meas`` is the speed over ground ``|[u v w]|`` (``speed="U"``) or the surge ``u`` (``speed="u"``).
 The feed-forward ``c_ff = 600 rpm/(m/s)`` comes from the open-loop steady speeds of the HEAD model
-(1300 rpm -> 2.165 m/s, 1000 rpm -> 1.664 m/s, ``shared/docs/mss-notes.md`` 1.7).
+(1300 rpm -> 2.165 m/s, 1000 rpm -> 1.664 m/s, measured on the model).
 """
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 
 ``wrap`` is Fossen's ``ssa`` (smallest signed angle): ``mod(a + pi, 2 pi) - pi`` with the MATLAB /
 numpy ``mod`` (result has the sign of the divisor), so the range is ``[-pi, pi)``. The paper writes
-the same function as ``wrap`` (eq. after (horizontal_pid)).
+the same function as ``wrap`` (eq. (39)).
 """
 
 from __future__ import annotations

@@ -226,7 +226,7 @@ def _mss_demo_kernel(n, h, k_V, k_beta, w_V, w_beta, Vc_d, beta_d, Vc0, beta0, s
 
 @dataclass(frozen=True)
 class MSSDemoCurrent:
-    """The current of MSS ``SIMremus100`` control method 4 (``shared/docs/mss-notes.md`` 2.5).
+    """The current of MSS ``SIMremus100`` control method 4 (the demo script's current model, described below).
 
     Every step ``i`` (``t_i = i h``): ``Vc = 0.5`` for ``t_i <= 800`` s, afterwards
     ``Vc <- e^{-h w_V} Vc + (1 - e^{-h w_V}) 0.65``; ``betaVc = 150 deg`` for ``t_i <= 500`` s,

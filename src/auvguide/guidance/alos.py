@@ -12,8 +12,8 @@ Adaptation, forward Euler with step ``dt`` (the continuous law is
     beta_hat+  = beta_hat  + dt gamma_h Delta_h / sqrt(Delta_h^2 + y_e^2) Proj(beta_hat,  y_e)
 
 ``Proj`` is :func:`auvguide.guidance.projection.projection_kernel` with bound ``M_theta`` and margin
-``epsilon`` (paper eq. (AFxTLOS-projection)). By default it is the paper's smooth projection;
-``mss_projection=True`` reproduces MSS's hard freeze (its ``c == 1`` typo, mss-notes 3.1).
+``epsilon`` (paper eq. (27)). By default it is the paper's smooth projection;
+``mss_projection=True`` reproduces MSS's hard freeze (a typo in ALOS3D makes its factor ``c`` identically 1).
 
 As in ALOS3D, the command uses the estimates *before* this call's update, and the diagnostics
 ``alpha_hat``/``beta_hat`` report exactly those (pre-update) values. ``psi_d`` is wrapped to
@@ -54,7 +54,7 @@ class ALOSParams:
     gamma_v: float = 0.002
     """``gamma_v`` (rad/(m s), >= 0): adaptation gain of alpha_hat (vertical crab angle), alpha_hat update."""
     M_theta: float = math.radians(20.0)
-    """``M_theta`` (rad, > 0): projection bound of both estimates (MSS: 20 deg), eq. (AFxTLOS-projection)."""
+    """``M_theta`` (rad, > 0): projection bound of both estimates (MSS: 20 deg), eq. (27)."""
     epsilon: float = 1e-3
     """``epsilon`` (rad, > 0): projection margin, M_hat = M_theta + epsilon (MSS's value 0.001). With
     per-step increments larger than epsilon the smooth projection acts like the freeze."""

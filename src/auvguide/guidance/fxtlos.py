@@ -5,14 +5,14 @@ Three registered laws share one fixed-time term, the function (paper, Section "N
     sig^x(y)   = |y|^x sgn(y)
     ceil(z, mu) = sig^(1+1/mu)(z) + sig(z) + sig^(1-1/mu)(z)          (written  ⌈z, mu⌋  in the paper)
 
-``fxtlos`` (eqs. FxTLOS-guidance-1/2), crab angles (alpha, beta) supplied, e.g. from DVL body
+``fxtlos`` (eqs. (23)-(24)), crab angles (alpha, beta) supplied, e.g. from DVL body
 velocities (:mod:`auvguide.vehicles.crab`):
 
     psi_d   = pi_h - beta  + atan(-k1 ceil(Y_e, mu) / Delta_h)
     theta_d = pi_v + alpha + atan( k2 ceil(Z_e, mu) / Delta_v)
 
-``afxtlos`` replaces (alpha, beta) by estimates (eqs. AFxTLOS-guidance-proj-1/2) adapted by
-(eqs. AFxTLOS-adaptation-1/2) with the parameter projection (eq. AFxTLOS-projection,
+``afxtlos`` replaces (alpha, beta) by estimates (eqs. (28)-(29)) adapted by
+(eqs. (25)-(26)) with the parameter projection (eq. (27),
 :mod:`auvguide.guidance.projection`, smooth form):
 
     d alpha_hat/dt = gamma_v Delta_v / sqrt(Delta_v^2 + (k2 ceil(Z_e))^2) Proj(alpha_hat, k2 ceil(Z_e))
@@ -141,7 +141,7 @@ def _fxt_core(seg, pos, alpha, beta, delta_h, delta_v, k1, k2, mu, diag):
 
 @njit
 def _adapt(s, s_next, dt, delta_h, delta_v, tau_h, tau_v, gamma_h, gamma_v, M_alpha, M_beta, epsilon):
-    """Forward-Euler step of eqs. (AFxTLOS-adaptation-1/2); returns the projection-activity code."""
+    """Forward-Euler step of eqs. (25)-(26); returns the projection-activity code."""
     alpha_hat = s[0]
     beta_hat = s[1]
     g_v = _los_gain(delta_v, tau_v)  # Delta_v tau_v / sqrt(Delta_v^2 + tau_v^2)
@@ -161,7 +161,7 @@ def _adapt(s, s_next, dt, delta_h, delta_v, tau_h, tau_v, gamma_h, gamma_v, M_al
 
 @njit
 def fxtlos_kernel(p, s, seg, pos, crab, dt, s_next, diag):
-    """FxTLOS step (eqs. FxTLOS-guidance-1/2), crab angles from ``crab = (alpha, beta)``."""
+    """FxTLOS step (eqs. (23)-(24)), crab angles from ``crab = (alpha, beta)``."""
     psi_d, theta_d, tau_h, tau_v = _fxt_core(seg, pos, crab[0], crab[1], p[0], p[1], p[2], p[3], p[4], diag)
     diag[7] = abs(diag[1]) + abs(diag[2])
     for i in range(s.shape[0]):
@@ -239,13 +239,13 @@ def _check_gammas_nonneg(obj) -> None:
 
 @dataclass(frozen=True)
 class FxTLOSParams:
-    """FxTLOS gains (paper, eqs. FxTLOS-guidance-1/2; defaults = simulation table, Table I).
+    """FxTLOS gains (paper, eqs. (23)-(24); defaults = simulation table, Table I).
 
     Attributes:
-        Delta_h: horizontal look-ahead distance ``Delta_h`` (m), eq. FxTLOS-guidance-1. Default 20.
-        Delta_v: vertical look-ahead distance ``Delta_v`` (m), eq. FxTLOS-guidance-2. Default 20.
-        k1: horizontal fixed-time gain ``k_1`` (-), eq. FxTLOS-guidance-1. Default 1.
-        k2: vertical fixed-time gain ``k_2`` (-), eq. FxTLOS-guidance-2. Default 1.
+        Delta_h: horizontal look-ahead distance ``Delta_h`` (m), eq. (23). Default 20.
+        Delta_v: vertical look-ahead distance ``Delta_v`` (m), eq. (24). Default 20.
+        k1: horizontal fixed-time gain ``k_1`` (-), eq. (23). Default 1.
+        k2: vertical fixed-time gain ``k_2`` (-), eq. (24). Default 1.
         mu: fixed-time exponent parameter ``mu`` (-, > 1) of ``ceil(z, mu)``, Notations. Default 2.
     """
 
@@ -266,23 +266,22 @@ class FxTLOSParams:
 
 @dataclass(frozen=True)
 class AFxTLOSParams:
-    """AFxTLOS gains (paper, eqs. AFxTLOS-guidance-proj-1/2, AFxTLOS-adaptation-1/2, AFxTLOS-projection).
+    """AFxTLOS gains (paper, eqs. (28)-(29), (25)-(26), (27)).
 
     Attributes:
-        Delta_h: horizontal look-ahead distance ``Delta_h`` (m), eqs. AFxTLOS-guidance-proj-1,
-            AFxTLOS-adaptation-2. Default 20 (Table I).
-        Delta_v: vertical look-ahead distance ``Delta_v`` (m), eqs. AFxTLOS-guidance-proj-2,
-            AFxTLOS-adaptation-1. Default 20.
+        Delta_h: horizontal look-ahead distance ``Delta_h`` (m), eq. (28),
+            (26). Default 20 (Table I).
+        Delta_v: vertical look-ahead distance ``Delta_v`` (m), eq. (29),
+            (25). Default 20.
         k1: horizontal fixed-time gain ``k_1`` (-). Default 1.
         k2: vertical fixed-time gain ``k_2`` (-). Default 1.
         mu: fixed-time exponent parameter ``mu`` (-, > 1). Default 2.
-        gamma_h: adaptation gain ``gamma_h`` (rad/(m s)), eq. AFxTLOS-adaptation-2. Default 0.002
+        gamma_h: adaptation gain ``gamma_h`` (rad/(m s)), eq. (26). Default 0.002
             (Table I). 0 freezes ``beta_hat``.
-        gamma_v: adaptation gain ``gamma_v`` (rad/(m s)), eq. AFxTLOS-adaptation-1. Default 0.002.
-        M_alpha: projection bound ``M_alpha`` (rad) on ``alpha_hat`` (Assumption 3, eq.
-            AFxTLOS-projection). Not given by the paper; default 20 deg (MSS ``ALOS3D``'s M_theta).
+        gamma_v: adaptation gain ``gamma_v`` (rad/(m s)), eq. (25). Default 0.002.
+        M_alpha: projection bound ``M_alpha`` (rad) on ``alpha_hat`` (Assumption 3, eq. (27)). Not given by the paper; default 20 deg (MSS ``ALOS3D``'s M_theta).
         M_beta: projection bound ``M_beta`` (rad) on ``beta_hat``. Default 20 deg.
-        epsilon: projection margin ``epsilon`` (rad), ``M_hat = M + epsilon`` (eq. AFxTLOS-projection).
+        epsilon: projection margin ``epsilon`` (rad), ``M_hat = M + epsilon`` (eq. (27)).
             Not given by the paper; default 1 deg (see the module docstring).
         alpha_hat0: initial estimate ``alpha_hat(0)`` (rad), ``|alpha_hat0| <= M_alpha``. Default 0.
         beta_hat0: initial estimate ``beta_hat(0)`` (rad), ``|beta_hat0| <= M_beta``. Default 0.
@@ -449,7 +448,7 @@ FXTLOS = register(
         name="fxtlos",
         params_type=FxTLOSParams,
         kernel=fxtlos_kernel,
-        description="fixed-time LOS with supplied crab angles (paper eqs. FxTLOS-guidance-1/2)",
+        description="fixed-time LOS with supplied crab angles (paper eqs. (23)-(24))",
         needs_crab=True,
     )
 )

@@ -1,12 +1,12 @@
-"""Parameter projection of the adaptation laws (paper, eq. (AFxTLOS-projection)).
+"""Parameter projection of the adaptation laws (paper, eq. (27)).
 
     Proj(theta_hat, tau) = (1 - c(theta_hat)) tau   if |theta_hat| > M and theta_hat * tau > 0
                          = tau                      otherwise
     c(theta_hat) = min{(theta_hat^2 - M^2) / (M_hat^2 - M^2), 1},   M_hat = M + epsilon
 
 With ``mss_freeze=True`` the factor is ``c = 1`` whenever the projection is active, which is what MSS
-``GNC/ALOS3D.m`` computes (its denominator divides (M_hat^2 - M^2) by itself, see
-``shared/docs/mss-notes.md`` section 3.1): the estimate freezes once it exceeds ``M``.
+``GNC/ALOS3D.m`` computes (a typo makes its denominator divide (M_hat^2 - M^2) by
+itself): the estimate freezes once it exceeds ``M``.
 
 Property (smooth form): for a forward-Euler update ``theta_hat += h * gain * Proj(theta_hat, tau)``
 with ``0 <= h * gain * |tau| <= epsilon``-sized increments the estimate never exceeds ``M_hat`` by more

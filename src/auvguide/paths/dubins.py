@@ -545,7 +545,7 @@ class CurvedPathParams:
       first listed (default order :data:`WORDS`, so RLR before LRL for the paper's tie).
     * ``helix_on`` / ``helix_mode``: where the extra turns of the descent go and how (:func:`dubins_3d`).
     * ``gamma_max`` (rad): bound on the flight-path angle, default 15 deg (a pitch a REMUS 100
-      holds comfortably; the reproduction notes use it).
+      holds comfortably; docs/paths.md says why).
     * ``spacing`` (m): 3-D arc length between waypoints (requested; the actual value is
       ``length / floor(length / spacing)``, at least ``spacing``).
     * ``acceptance_radius`` (m): the largest waypoint acceptance radius the waypoints will be used

@@ -22,8 +22,8 @@ segment; ``x_e`` = along-track error on the active segment; ``L_k`` = its 3-D le
 =========================  ============================================  =========  ==============
 policy                     switch when                                   applied    source
 =========================  ============================================  =========  ==============
-``AcceptanceSphere``       ``|p - p_{k+1}| <= R``                        this call  paper eq. (wpt_acceptance_R)
-``AcceptanceCircle``       horizontal distance ``<= R``                  this call  reproduction notes
+``AcceptanceSphere``       ``|p - p_{k+1}| <= R``                        this call  paper eq. (40)
+``AcceptanceCircle``       horizontal distance ``<= R``                  this call  docs/reproduction.md (acceptance rule)
 ``MssAcceptanceSphere``    ``|p - p_{k+1}| < R``                         next call  MSS ``GNC/ALOS3D.m``
 ``PassedEnd``              ``x_e >= L_k - R``                            this call  MSS ``ALOSpsi`` style
 ``SphereOrPassedEnd``      sphere ``<= R`` OR ``x_e >= L_k - R_pass``    this call  fallback
@@ -166,7 +166,7 @@ def _finite_nonneg(field: str, value, *, positive: bool) -> float:
 
 @dataclass(frozen=True)
 class SwitchingPolicy:
-    """Base of the switching policies. ``R`` (m): acceptance radius (paper eq. (wpt_acceptance_R)).
+    """Base of the switching policies. ``R`` (m): acceptance radius (paper eq. (40)).
 
     Subclasses set the class-level flags; see the module docstring for the table.
     """
@@ -229,7 +229,7 @@ class SwitchingPolicy:
 
 @dataclass(frozen=True)
 class AcceptanceSphere(SwitchingPolicy):
-    """Paper eq. (wpt_acceptance_R): switch when ``sqrt((x-x_n)^2+(y-y_n)^2+(z-z_n)^2) <= R``,
+    """Paper eq. (40): switch when ``sqrt((x-x_n)^2+(y-y_n)^2+(z-z_n)^2) <= R``,
     in the same call. ``R`` (m, default 4 m as the paper's simulations)."""
 
     name: ClassVar[str] = "sphere"

@@ -175,7 +175,7 @@ SWITCH_POLICIES = ("sphere", "circle", "mss", "along-track", "sphere-or-passed",
 @dataclass(frozen=True)
 class SwitchingSpec:
     policy: str = _doc(
-        "'sphere' (paper eq. wpt_acceptance_R), 'mss' (ALOS3D: applied one call late), 'along-track' (passed the end), "
+        "'sphere' (paper eq. (40)), 'mss' (ALOS3D: applied one call late), 'along-track' (passed the end), "
         "'sphere-or-passed' (sphere, with a passed-the-end fallback), 'circle' (horizontal circle), 'circle-or-passed'",
         default="sphere",
     )
@@ -202,7 +202,7 @@ class VehicleSpec:
 
 @dataclass(frozen=True)
 class PidSpec:
-    kind: str = _doc("'pid' (paper eqs. vertical_pid / horizontal_pid) or, for heading, 'smc' (MSS integral SMC)", default="pid")
+    kind: str = _doc("'pid' (paper eqs. (37)/(38)) or, for heading, 'smc' (MSS integral SMC)", default="pid")
     kp: float = _doc("proportional gain (rad/rad)", default=5.0)
     kd: float = _doc("derivative gain (rad s/rad)", default=2.0)
     ki: float = _doc("integral gain (rad/(rad s))", default=0.3)

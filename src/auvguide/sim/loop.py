@@ -29,8 +29,8 @@ Order of operations at a tick (``order="sampled"``, the default)::
     4. plant step with ui = [delta_r, -s delta_s, n] (s = the model's stern-plane input sign, MSS: +1)
     5. stop events: divergence (non-finite state, speed, pitch, track error), path completion + run-on
 
-``order="mss"`` replays MSS ``SIMremus100`` method 4 (``shared/reference/mss/README.md``, "Order of
-operations in step i")::
+``order="mss"`` replays MSS ``SIMremus100`` method 4 (the order of operations in step i, as ``tests/data/mss/README.md``
+writes it out)::
 
     1. measure; 2. rudder from psi_ref, r_ref of the previous step (SMC integral updated with that
     psi_ref); 3. stern plane from theta_ref, theta_int; 4. guidance (ALOS3D with MSS switching);

@@ -1,4 +1,4 @@
-"""Kinematic amplitude-phase vehicle (paper, eq. eom-kinematics-amplitudephase) for theory and fast studies.
+"""Kinematic amplitude-phase vehicle (paper, eq. (9)) for theory and fast studies.
 
     x_dot = U_h cos(psi + beta),   y_dot = U_h sin(psi + beta),   z_dot = -U_v sin(theta - alpha)
 
@@ -11,7 +11,7 @@ constants or given per step (arrays of length ``n_steps``). Two speed modes:
 * ``"independent"``: ``U_h`` and ``U_v`` as given (the setting of the paper's Appendix A, where
   both are only assumed bounded);
 * ``"amplitude"``: ``U_v`` given and ``U_h = U_v cos(theta - alpha) sqrt(1 + tan^2(beta))``
-  (paper eq. Uh_1), i.e. the vehicle's speed through the body frame is fixed, so a steep pitch
+  (paper eq. (13)), i.e. the vehicle's speed through the body frame is fixed, so a steep pitch
   reduces the horizontal speed.
 
 The position is advanced by Simpson's rule over the exact attitude trajectory within the step (exact
@@ -77,7 +77,7 @@ def single_segment_kernel(wpts, k, seg):
 
 @njit
 def amplitude_velocity_kernel(psi, theta, U_h, U_v, alpha, beta, uh_mode):
-    """NED velocity ``(x_dot, y_dot, z_dot)`` of eq. (eom-kinematics-amplitudephase)."""
+    """NED velocity ``(x_dot, y_dot, z_dot)`` of eq. (9)."""
     if uh_mode == 1:
         U_h = U_v * math.cos(theta - alpha) / abs(math.cos(beta))
     return U_h * math.cos(psi + beta), U_h * math.sin(psi + beta), -U_v * math.sin(theta - alpha)
