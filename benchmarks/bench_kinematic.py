@@ -2,7 +2,7 @@
 
     python3 benchmarks/bench_kinematic.py [--repeats 5] [--duration 3600] [--calls 200000]
 
-Part 1, ``vehicles.kinematic.simulate`` (one compiled loop shared by every law, FunctionType
+Part 1, ``sim.kinematic.simulate`` (one compiled loop shared by every law, FunctionType
 arguments): simulated seconds per wall-clock second, best of ``--repeats`` end-to-end calls
 (validation, per-step input arrays, the compiled loop, result assembly), dt = 0.1 s, recording every
 step. Cases: a single segment (no switching) with the attitude equal to the command, the same with a
@@ -64,7 +64,7 @@ def main(argv=None) -> int:
     from auvguide.guidance.base import DIAG_N, STATE_N
     from auvguide.paths.segment import Segment
     from auvguide.paths.switching import AcceptanceSphere
-    from auvguide.vehicles.kinematic import simulate
+    from auvguide.sim.kinematic import simulate
 
     t_import = time.perf_counter() - t0
     print(f"numba compiled: {HAVE_NUMBA}; import {t_import:.2f} s; figures indicative (2 shared cores)")

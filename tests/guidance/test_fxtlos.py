@@ -298,7 +298,7 @@ def test_no_jit_subprocess_matches_compiled():
         """
         import numpy as np
         from auvguide.core.jit import HAVE_NUMBA
-        from auvguide.vehicles.kinematic import simulate
+        from auvguide.sim.kinematic import simulate
         assert not HAVE_NUMBA
         out = []
         for law in ("fxtlos", "afxtlos", "tvld-afxtlos"):
@@ -310,7 +310,7 @@ def test_no_jit_subprocess_matches_compiled():
     )
     import tempfile
 
-    from auvguide.vehicles.kinematic import simulate
+    from auvguide.sim.kinematic import simulate
 
     with tempfile.TemporaryDirectory() as tmp:
         path = os.path.join(tmp, "nojit.npy")

@@ -75,7 +75,7 @@ def case(draw, tight: bool):
         lim = []
         for M, g, D in ((M_alpha, g_v, Dv_max), (M_beta, g_h, Dh_max)):
             cap = eps * (2 * M + eps) / (2 * M + 2 * eps)
-            lim.append(cap / (g * D) if g > 0 else 1.0)
+            lim.append(cap / (g * D) if g * D > 0 else 1.0)  # g * D underflows to 0 for a subnormal g
         dt_max = min(1.0, min(lim))
         dts = draw(st.lists(st.floats(dt_max * 1e-3, dt_max), min_size=n, max_size=n))
     else:

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from auvguide.guidance.fxtlos import AFxTLOSParams
-from auvguide.guidance.theory import settling_time
+from auvguide.sim.theory import settling_time
 from auvguide.paths.segment import Segment
-from auvguide.vehicles.kinematic import simulate
+from auvguide.sim.kinematic import simulate
 
 LINE = Segment([0.0, 0.0, 0.0], [1000.0, 0.0, 0.0])
 DT = 0.1

@@ -1,4 +1,4 @@
-"""The settling-time formulas of auvguide.guidance.theory, checked against independent computations."""
+"""The settling-time formulas of auvguide.sim.theory, checked against independent computations."""
 
 import math
 
@@ -10,7 +10,7 @@ from scipy.integrate import quad, solve_ivp
 
 from auvguide.core.errors import ConfigError
 from auvguide.guidance.fxtlos import AFxTLOSParams, TVLDAFxTLOSParams, ceil_mu
-from auvguide.guidance.theory import (
+from auvguide.sim.theory import (
     CEIL_INV_INTEGRAL_PER_MU,
     T_max,
     T_max_for,

@@ -20,7 +20,7 @@ import pytest
 
 from auvguide.guidance import GuidanceState
 from auvguide.guidance.fxtlos import FxTLOSParams
-from auvguide.guidance.theory import (
+from auvguide.sim.theory import (
     T_max,
     T_max_local,
     alos_exact_params,
@@ -33,7 +33,7 @@ from auvguide.guidance.theory import (
     vertical_residual,
 )
 from auvguide.paths.segment import Segment
-from auvguide.vehicles.kinematic import simulate
+from auvguide.sim.kinematic import simulate
 
 U, ALPHA, BETA, DT, TOL = 2.0, 0.05, 0.1, 0.1, 0.1
 LINE = Segment([0.0, 0.0, 0.0], [1000.0, 0.0, 0.0])

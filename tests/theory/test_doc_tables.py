@@ -1,8 +1,8 @@
-"""docs/theory.md shows exactly what auvguide.guidance.theory.doc_tables() regenerates."""
+"""docs/theory.md shows exactly what auvguide.sim.theory.doc_tables() regenerates."""
 
 from pathlib import Path
 
-from auvguide.guidance.theory import doc_tables
+from auvguide.sim.theory import doc_tables
 
 DOC = Path(__file__).resolve().parents[2] / "docs" / "theory.md"
 

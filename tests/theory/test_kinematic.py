@@ -1,4 +1,4 @@
-"""The kinematic amplitude-phase vehicle (auvguide.vehicles.kinematic)."""
+"""The kinematic amplitude-phase vehicle (auvguide.vehicles.kinematic) and its closed loop (auvguide.sim.kinematic)."""
 
 import math
 
@@ -9,7 +9,7 @@ from scipy.integrate import quad
 from auvguide.core.errors import ConfigError
 from auvguide.paths.segment import Segment
 from auvguide.paths.switching import AcceptanceSphere
-from auvguide.vehicles.kinematic import CHANNELS, kinematic_step_kernel, simulate
+from auvguide.sim.kinematic import CHANNELS, kinematic_step_kernel, simulate
 
 SEG = Segment([0.0, 0.0, 0.0], [300.0, 400.0, 0.0])
 

@@ -1,4 +1,4 @@
-"""Core utilities shared by every layer: angles, rotations, errors, the JIT switch."""
+"""Core utilities shared by every layer: angles, errors, strict JSON, the JIT switch."""
 
 from auvguide.core.angles import sat, wrap
 from auvguide.core.errors import AuvguideError, ConfigError

@@ -292,7 +292,7 @@ STUDY_DEFAULTS = dict(U=2.0, alpha=0.05, beta=0.1, dt=0.1, tol=0.1)
 
 def _run_case(law_name, params, e0, plane, *, U, alpha, beta, dt, tol, crab, state0, speed_mode, duration):
     from auvguide.paths.segment import Segment
-    from auvguide.vehicles.kinematic import simulate
+    from auvguide.sim.kinematic import simulate
 
     p0 = {"h": (0.0, e0, 0.0), "v": (0.0, 0.0, e0), "hv": (0.0, e0, e0)}[plane]
     run = simulate(law_name, Segment([0.0, 0.0, 0.0], [1000.0, 0.0, 0.0]), duration=duration, dt=dt,
