@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import re
 import json
 import os
 import subprocess
@@ -98,3 +99,17 @@ SHORT_SCENARIO = textwrap.dedent("""\
     [sim]
     t_max_s = 120.0
     """)
+
+
+def raw_cell_counts(text: str) -> list[list[int]]:
+    """For each block of consecutive '|' lines: the number of cells of each line, counted as GFM splits
+    them (on every pipe not escaped by a backslash, also inside code spans)."""
+    blocks, cur = [], []
+    for line in text.splitlines() + [""]:
+        if line.lstrip().startswith("|"):
+            cells = re.split(r"(?<!\\)\|", line.strip())
+            cur.append(len(cells) - 2)  # the leading and trailing pipes
+        elif cur:
+            blocks.append(cur)
+            cur = []
+    return blocks
