@@ -129,12 +129,9 @@ def test_every_usage_line_runs_as_written(tmp_path):
     peers: list[subprocess.Popen] = []
     seen: set[str] = set()
     failures = []
+    times: list[tuple[float, str]] = []
     try:
         for doc, lineno, line in usage_lines():
-            key = " ".join(line.split())
-            if key in seen:
-                continue
-            seen.add(key)
             cmd = line.replace(DOC_PORT, f"127.0.0.1:{port}")
             rule = rule_for(line)
             if rule is not None and rule.kind == "elsewhere":
@@ -142,6 +139,10 @@ def test_every_usage_line_runs_as_written(tmp_path):
             if rule is not None and rule.kind == "rewrite":
                 for pat, rep in rule.sub:
                     cmd = re.sub(pat, rep, cmd)
+            key = " ".join(re.sub(r"\s+#.*$", "", cmd).split())  # the command, without its comment
+            if key in seen:
+                continue  # the same command ran already (in this directory)
+            seen.add(key)
             if rule is not None and rule.kind == "peer":
                 body = re.sub(r"&\s*(#.*)?$", "", cmd)
                 proc = subprocess.Popen(["bash", "-c", prelude + "exec " + body.replace("auvguide ", '"$AUVGUIDE_PY" -m auvguide ', 1)],
@@ -153,6 +154,7 @@ def test_every_usage_line_runs_as_written(tmp_path):
             t0 = time.monotonic()
             r = subprocess.run(["bash", "-c", prelude + cmd], cwd=tmp_path, env=env, capture_output=True,
                                text=True, timeout=900)
+            times.append((time.monotonic() - t0, f"{doc}:{lineno}"))
             if r.returncode != 0:
                 failures.append(f"{doc}:{lineno}: exit {r.returncode} after {time.monotonic() - t0:.0f} s: {line}\n"
                                 f"    {r.stderr.strip()[-500:]}")
@@ -165,5 +167,6 @@ def test_every_usage_line_runs_as_written(tmp_path):
                 except subprocess.TimeoutExpired:
                     os.killpg(proc.pid, signal.SIGKILL)
                     proc.wait()
+    print("slowest usage lines:", ", ".join(f"{w} {t:.0f} s" for t, w in sorted(times, reverse=True)[:6]))
     assert not failures, "usage lines that do not run as written:\n" + "\n".join(failures)
     assert (tmp_path / "out" / "straight" / "results.md").is_file()
