@@ -52,8 +52,9 @@ RULES = (
     Rule(r"^auvguide frontseat-sim --listen 127\.0\.0\.1:\d+ &", "peer",
          "the simulated frontseat is a server: started in the background, stopped after the last line"),
     Rule(r"auvguide reproduce field --runs 4 ", "rewrite",
-         "a long run (4 missions per day and law, about two minutes): run with one mission per day and law",
-         sub=((r"--runs 4", "--runs 1"),)),
+         "a long run (4 missions per day and law, about two minutes): run with the default, one mission per "
+         "day and law (the README's `auvguide reproduce field --out out/field`)",
+         sub=((r"--runs 4 ", ""),)),
     Rule(r"--scheduler tcp://scheduler\.example\.org:8786", "elsewhere",
          "names a remote cluster; the same command against a real local Dask scheduler and worker is run by",
          test="tests/sweep/test_dask.py", needle="--scheduler"),
@@ -120,6 +121,7 @@ def test_every_rule_covers_a_line():
             assert r.needle in (ROOT / r.test).read_text(), (r.test, r.needle)
 
 
+@pytest.mark.slow
 @pytest.mark.timeout(1500)
 def test_every_usage_line_runs_as_written(tmp_path):
     port = _free_port()
@@ -139,10 +141,15 @@ def test_every_usage_line_runs_as_written(tmp_path):
             if rule is not None and rule.kind == "rewrite":
                 for pat, rep in rule.sub:
                     cmd = re.sub(pat, rep, cmd)
-            key = " ".join(re.sub(r"\s+#.*$", "", cmd).split())  # the command, without its comment
-            if key in seen:
-                continue  # the same command ran already (in this directory)
-            seen.add(key)
+            # each command of a `a && b` chain runs once: one that ran already (in this directory) is left out
+            body = re.sub(r"\s+#.*$", "", cmd)  # without its comment
+            parts = [p for p in re.split(r"\s*&&\s*", body.strip()) if p]
+            todo = [p for p in parts if " ".join(p.split()) not in seen]
+            if not todo:
+                continue
+            seen.update(" ".join(p.split()) for p in todo)
+            if rule is None or rule.kind != "peer":
+                cmd = " && ".join(todo)
             if rule is not None and rule.kind == "peer":
                 body = re.sub(r"&\s*(#.*)?$", "", cmd)
                 proc = subprocess.Popen(["bash", "-c", prelude + "exec " + body.replace("auvguide ", '"$AUVGUIDE_PY" -m auvguide ', 1)],
