@@ -17,7 +17,7 @@ U_h,min / Delta_h``, but the inequality goes the other way: ``Omega_1 <= U_h / D
 error ``e0`` in less than ``e0 / U_h,max`` (:func:`transit_lower_bound`), whatever ``T_max`` says.
 
 **What holds** (exact crab angles, decoupled planes: level path or zero perturbation; each plane obeys
-``e_dot = -U k ceil(e) / sqrt(Delta^2 + k^2 ceil(e)^2)``, eqs. proof-error-simple-1/2):
+``e_dot = -U k ceil(e) / sqrt(Delta^2 + k^2 ceil(e)^2)``, the first two equations of the paper's Appendix A):
 
 1. Exact settling time (:func:`plane_settling_time`), by separation of variables and ``s = e^(1/mu)``:
 
