@@ -5,8 +5,11 @@ never float time comparisons):
 
 1. read every complete line from the link, log it raw, parse it (garbage is counted by reason and
    logged, never raised), keep the newest navigation (:class:`~auvguide.backseat.navigation.NavState`);
-2. navigation -> local NED about the mission origin; the :class:`~auvguide.guidance.runner.GuidanceRunner`
-   (law + waypoint switching) gives ``psi_d``, ``theta_d`` and the diagnostics;
+2. navigation -> local NED about the mission origin; the *setpoint source* gives
+   :class:`~auvguide.backseat.setpoints.Setpoints` (``psi_d``, ``theta_d``, speed, optional depth
+   target, active leg, completion, diagnostics). The default source,
+   :class:`~auvguide.backseat.setpoints.GuidanceSource`, runs the
+   :class:`~auvguide.guidance.runner.GuidanceRunner` (law + waypoint switching) in process;
 3. the command: ``oms`` mode sends ``$OMS`` (heading, depth target ``z - L tan(theta_d)``, max pitch,
    speed, timeout); ``omp`` mode runs the backseat's heading and pitch PIDs
    (:mod:`auvguide.control`) and sends ``$OMP`` fin and motor bytes. Commands are re-sent every
@@ -17,6 +20,13 @@ never float time comparisons):
    mission when the last command expires; ``surface``: ``$OMS`` to depth 0 every tick; ``stop``:
    ``$OMSTOP``), logged with the reason. A trip is latched for the rest of the run;
 5. one row in ``cycles.csv``, all logs flushed.
+
+Setpoint sources: ``BackseatDriver(..., setpoint_source=src)`` replaces the in-process guidance by
+any object with ``name: str``, ``needs_crab: bool`` and ``setpoints(sol, tick, dt) -> Setpoints``
+(``sol`` a :class:`~auvguide.backseat.navigation.NavSolution`). Raising
+:class:`~auvguide.backseat.setpoints.SetpointFault` ``(reason, detail)`` trips the watchdog with that
+reason; any other exception or a non-finite setpoint trips it with ``guidance_failed``. The rest
+(pacing, watchdog, safe actions, logs) is the same whatever the source.
 
 Stopping: :meth:`BackseatDriver.request_stop` (the CLI calls it from its SIGTERM/SIGINT handlers;
 it only sets a flag, so it is safe in a signal handler or another thread) ends the run at the start
@@ -45,6 +55,7 @@ from auvguide.backseat.iver import ACK, OMP, OMSTOP, OSD, Garbage, ServoCommand,
 from auvguide.backseat.logs import RunLog
 from auvguide.backseat.mission import MissionConfig
 from auvguide.backseat.navigation import NavSolution, NavState
+from auvguide.backseat.setpoints import GuidanceSource, SetpointFault, Setpoints, SetpointSource
 from auvguide.backseat.transport import Link
 from auvguide.core.angles import wrap
 from auvguide.core.errors import AuvguideError
@@ -112,9 +123,7 @@ class BackseatDriver:
 
     def __init__(self, mission: MissionConfig, link: Link, log: RunLog, *, law: str | None = None,
                  mode: str | None = None, dry_run: bool = False, time_scale: float = 1.0,
-                 lockstep: bool = False, lockstep_timeout_s: float = 2.0):
-        from auvguide.guidance.runner import GuidanceRunner
-
+                 lockstep: bool = False, lockstep_timeout_s: float = 2.0, setpoint_source=None):
         self.m = mission
         self.link = link
         self.log = log
@@ -125,8 +134,15 @@ class BackseatDriver:
         self.lockstep_timeout_s = float(lockstep_timeout_s)
         self.dt = mission.driver.period
         self.frame = mission.frame
-        self.law, self.params = mission.make_law(law)
-        self.runner = GuidanceRunner(self.law, mission.waypoints_ned(), mission.make_policy(), params=self.params)
+        if setpoint_source is None:
+            self.law, self.params = mission.make_law(law)
+            setpoint_source = GuidanceSource(self.law, self.params, mission.waypoints_ned(), mission.make_policy(),
+                                             mission.speed)
+            self.runner = setpoint_source.runner
+        else:
+            self.law = self.params = self.runner = None
+        self.source = setpoint_source
+        self._completed = False
         self.nav = NavState(mission.iver)
         self.garbage = Counter()
         self.counts = Counter()
@@ -283,19 +299,24 @@ class BackseatDriver:
     # commands
     # ------------------------------------------------------------------------------------------
 
-    def _oms(self, sol: NavSolution, psi_d: float, theta_d: float) -> dict:
+    def _oms(self, sol: NavSolution, sp: Setpoints) -> dict:
         d = self.m.driver
-        depth = sol.z - d.oms_depth_lookahead * math.tan(theta_d)
+        psi_d, theta_d = sp.psi_d, sp.theta_d
+        if math.isfinite(sp.depth_d):
+            depth = sp.depth_d
+        else:
+            depth = sol.z - d.oms_depth_lookahead * math.tan(theta_d)
         depth = min(max(depth, 0.0), d.max_depth)
-        cmd = ServoCommand(psi_d, depth, d.max_pitch, self.m.speed, d.command_timeout_s)
+        cmd = ServoCommand(psi_d, depth, d.max_pitch, sp.speed, d.command_timeout_s)
         if self._tick % d.command_every == 0:
             self._send(oms_from_si(self.m.iver, cmd), motion=True, guidance=True)
         return {"cmd_mode": "oms", "cmd_heading": psi_d, "cmd_depth": depth, "cmd_max_pitch": d.max_pitch,
-                "cmd_speed": self.m.speed, "cmd_timeout": d.command_timeout_s}
+                "cmd_speed": sp.speed, "cmd_timeout": d.command_timeout_s}
 
-    def _omp(self, sol: NavSolution, psi_d: float, theta_d: float) -> dict:
+    def _omp(self, sol: NavSolution, sp: Setpoints) -> dict:
         from auvguide.control import heading_pid_step, pitch_pid_step
 
+        psi_d, theta_d = sp.psi_d, sp.theta_d
         o, d, dt = self.m.omp, self.m.driver, self.dt
         if self._prev_att is None:
             psi_dot = theta_dot = 0.0
@@ -312,10 +333,10 @@ class BackseatDriver:
                                              psi_d_dot=psi_d_dot)
         delta_s, self._ps = pitch_pid_step(self._pp, self._ps, sol.theta, theta_d, theta_dot, dt,
                                            theta_dot=theta_dot, theta_d_dot=theta_d_dot)
-        fins = omp_bytes(delta_r, delta_s, self.m.speed, o)
+        fins = omp_bytes(delta_r, delta_s, sp.speed, o)
         if self._tick % d.command_every == 0:
             self._send(OMP(fins=fins, timeout_s=d.command_timeout_s), motion=True, guidance=True)
-        return {"cmd_mode": "omp", "cmd_speed": self.m.speed, "cmd_timeout": d.command_timeout_s,
+        return {"cmd_mode": "omp", "cmd_speed": sp.speed, "cmd_timeout": d.command_timeout_s,
                 "delta_r": delta_r, "delta_s": delta_s, "fins": "".join(f"{b:02X}" for b in fins)}
 
     # ------------------------------------------------------------------------------------------
@@ -323,14 +344,10 @@ class BackseatDriver:
     # ------------------------------------------------------------------------------------------
 
     def _warm_up(self) -> None:
-        """Compile the law's kernel (numba) before the schedule starts."""
-        import numpy as np
-
-        wp = self.m.waypoints_ned()
-        from auvguide.guidance.runner import GuidanceRunner
-
-        r = GuidanceRunner(self.law, wp, self.m.make_policy(), params=self.params)
-        r.update(wp[0] + np.array([1.0, 1.0, 0.5]), self.dt, crab=(0.0, 0.0) if self.law.needs_crab else None)
+        """Compile the source's kernels (numba) before the schedule starts."""
+        warm = getattr(self.source, "warm_up", None)
+        if warm is not None:
+            warm(self.dt)
         if self.mode == "omp":
             from auvguide.control import heading_pid_step, pitch_pid_step
 
@@ -342,7 +359,7 @@ class BackseatDriver:
         if not self._warmed:
             self._warm_up()
         m, d = self.m, self.m.driver
-        self.log.event(0, 0.0, "start", law=self.law.name, mode=self.mode, dry_run=self.dry_run,
+        self.log.event(0, 0.0, "start", law=self.source.name, mode=self.mode, dry_run=self.dry_run,
                        lockstep=self.lockstep, time_scale=self.time_scale, url=self.link.url)
         self.link.open()
         pacer = RealTimePacer(self.dt, self.time_scale)
@@ -392,7 +409,7 @@ class BackseatDriver:
                             self._trip("attitude_timeout", f"attitude {sol.att_age:.2f} s old > {lim} s")
                     if state == "active" and not self.watch.tripped:
                         row.update(self._guidance_cycle(sol))
-                        if self.runner.completed and complete_tick < 0:
+                        if self._completed and complete_tick < 0:
                             complete_tick = k
                             state = "completed"
                             self.log.event(k, k * self.dt, "completed", x=sol.x, y=sol.y, z=sol.z)
@@ -462,26 +479,36 @@ class BackseatDriver:
             self._send(OMSTOP(0), motion=True)
 
     def _guidance_cycle(self, sol: NavSolution) -> dict:
-        crab = None
-        if self.law.needs_crab:
-            if not (math.isfinite(sol.alpha) and math.isfinite(sol.beta)):
-                self._trip("no_crab", f"{self.law.name} needs DVL crab angles")
-                return {}
-            crab = (sol.alpha, sol.beta)
+        src = self.source
+        if src.needs_crab and not (math.isfinite(sol.alpha) and math.isfinite(sol.beta)):
+            self._trip("no_crab", f"{src.name} needs DVL crab angles")
+            return {}
         try:
-            out = self.runner.update(sol.p_ned, self.dt, crab=crab)
+            sp = src.setpoints(sol, self._tick, self.dt)
+        except SetpointFault as exc:
+            self._trip(exc.reason, exc.detail)
+            return {}
         except Exception as exc:  # noqa: BLE001 - any failure of the law is a watchdog event
             self._trip("guidance_failed", f"{type(exc).__name__}: {exc}")
             return {}
-        psi_d, theta_d = out.command.psi_d, out.command.theta_d
-        if not (math.isfinite(psi_d) and math.isfinite(theta_d)):
-            self._trip("guidance_failed", f"non-finite command psi_d={psi_d}, theta_d={theta_d}")
+        try:
+            psi_d, theta_d, speed = float(sp.psi_d), float(sp.theta_d), float(sp.speed)
+            depth_d = float(sp.depth_d)
+        except (TypeError, ValueError, AttributeError) as exc:
+            self._trip("guidance_failed", f"bad setpoints {sp!r}: {exc}")
             return {}
+        if not (math.isfinite(psi_d) and math.isfinite(theta_d) and math.isfinite(speed) and speed >= 0.0
+                and not math.isinf(depth_d)):
+            self._trip("guidance_failed", f"non-finite command psi_d={psi_d}, theta_d={theta_d}, speed={speed}, "
+                                          f"depth_d={depth_d}")
+            return {}
+        sp = Setpoints(psi_d, theta_d, speed, depth_d, int(sp.k_active), bool(sp.completed), dict(sp.diagnostics))
         self._last_psi = psi_d
-        row = {"k_active": out.k_active, "psi_d": psi_d, "theta_d": theta_d}
-        row.update(out.diagnostics._asdict())
-        if not self.runner.completed:
-            row.update(self._oms(sol, psi_d, theta_d) if self.mode == "oms" else self._omp(sol, psi_d, theta_d))
+        self._completed = sp.completed
+        row = {"k_active": sp.k_active, "psi_d": psi_d, "theta_d": theta_d}
+        row.update(sp.diagnostics)
+        if not sp.completed:
+            row.update(self._oms(sol, sp) if self.mode == "oms" else self._omp(sol, sp))
         return row
 
 
