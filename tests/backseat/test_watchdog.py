@@ -64,15 +64,19 @@ def test_failing_guidance_trips_at_once_and_takes_the_safe_action(tmp_path, fron
     before = _motion(sent, lambda r: int(r[1]) < first_deep)
     after = _motion(sent, lambda r: int(r[1]) >= first_deep)
     assert before and before[-1][3].startswith("$OMS")
+    # the safe action on the trip tick and re-sent on every tick after it, the last included, and
+    # nothing else; each send is logged as a safe_action event, written
+    assert [int(r[1]) for r in after] == list(range(first_deep, first_deep + 16))
+    safe = run.events_of("safe_action")
+    assert [e["tick"] for e in safe] == list(range(first_deep, first_deep + 16))
+    assert all(e["written"] for e in safe) and safe[0]["why"] == "trip"
     if action == "stop":
-        # one $OMSTOP on the trip tick and nothing else; the frontseat obeyed it
-        assert [(int(r[1]), r[3].split("*")[0]) for r in after] == [(first_deep, "$OMSTOP,0")]
+        assert all(r[3].split("*")[0] == "$OMSTOP,0" for r in after)
         ev = fs.events()
         assert [e for e in ev if e["event"] == "omstop"]
         assert (c.loc[c["tick"] > first_deep + 2, "fs_mode"] == "S").all()
     else:
-        # $OMS to the surface at zero speed on the trip tick and every tick after it, the last included
-        assert [int(r[1]) for r in after] == list(range(first_deep, first_deep + 16))
+        # $OMS to the surface at zero speed
         for r in after:
             msg = parse(r[3].encode())
             assert isinstance(msg, OMS) and msg.depth == 0.0 and msg.speed_kn == 0.0
@@ -86,8 +90,10 @@ def test_stalled_loop_trips_from_the_monitor_while_the_write_is_blocked(tmp_path
     # Once stalled the simulator no longer sees $OSD and, after 0.5 s of wall time (10 s here), runs
     # on its own clock: nav_timeout_s = 20 s keeps that gap in the navigation from tripping first.
     fs = frontseat("--lockstep", "--time-scale", "20", "--faults", "stall_at=10", pty=True)
+    # (the lockstep simulator's clock follows the $OSD, not the backseat's wall clock: the clock
+    # check is given a window longer than the run)
     mission = write_mission(tmp_path / "m.toml", law="afxtlos", mode="oms", loop_timeout_s="4.0",
-                            nav_timeout_s="20.0", exit_after_s="2.0")
+                            nav_timeout_s="20.0", exit_after_s="2.0", clock_window_s="1000.0")
     log = tmp_path / "bs"
     res = run_backseat(fs.url, mission, log, "--time-scale", "20", "--reconnect-s", "0.2", timeout=120)
     assert res.returncode == 1, res.stdout + res.stderr

@@ -51,8 +51,11 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 from auvguide.backseat import iver
-from auvguide.backseat.iver import ACK, OMP, OMSTOP, OSD, Garbage, ServoCommand, format_message, oms_from_si, parse
-from auvguide.backseat.logs import RunLog
+from auvguide.backseat.iver import (
+    ACK, GPRMC, OMP, OMSTOP, OSD, OSI, Garbage, ServoCommand, format_message, oms_from_si, parse,
+)
+from auvguide.backseat.gate import GateParams, NavGate
+from auvguide.backseat.logs import LogWriteError, RunLog
 from auvguide.backseat.mission import MissionConfig
 from auvguide.backseat.navigation import NavSolution, NavState
 from auvguide.backseat.setpoints import GuidanceSource, SetpointFault, Setpoints, SetpointSource
@@ -107,11 +110,55 @@ class Outcome(NamedTuple):
     ticks: int
 
 
+def utc_seconds(utc: str | None) -> float | None:
+    """``hhmmss[.ss]`` -> seconds of the day, or None."""
+    if not utc or len(utc) < 6 or not utc[:6].isdigit():
+        return None
+    try:
+        h, m, sec = int(utc[0:2]), int(utc[2:4]), float(utc[4:])
+    except ValueError:
+        return None
+    if h > 23 or m > 59 or not (0.0 <= sec < 61.0):
+        return None
+    return 3600.0 * h + 60.0 * m + sec
+
+
+class ClockCheck:
+    """Compares the frontseat's navigation clock (``$GPRMC`` UTC) with the backseat's clock.
+
+    ``sample(t_fs, t_bs)`` with both in s; once ``window`` s of backseat time have passed since the
+    anchor sample, returns the ratio (frontseat seconds per backseat second) and re-anchors; the
+    caller trips when it is off 1 by more than the tolerance. A day roll-over is unwrapped; a gap
+    of more than three windows (no GPS) re-anchors without a verdict."""
+
+    def __init__(self, window: float):
+        self.window = float(window)
+        self.anchor: tuple[float, float] | None = None
+        self.last_ratio = math.nan
+
+    def sample(self, t_fs: float, t_bs: float) -> float | None:
+        if self.anchor is None:
+            self.anchor = (t_fs, t_bs)
+            return None
+        fs0, bs0 = self.anchor
+        dbs = t_bs - bs0
+        if dbs < self.window:
+            return None
+        dfs = (t_fs - fs0) % 86400.0
+        self.anchor = (t_fs, t_bs)
+        if dbs > 3 * self.window:
+            return None
+        self.last_ratio = dfs / dbs
+        return self.last_ratio
+
+
 @dataclass
 class _Watch:
     tripped: bool = False
     reason: str = ""
     tick: int = -1
+    t: float = math.nan
+    detail: str = ""
 
 
 ACCEPTING_MODES = ("N", "M", "mP", "A", "W")
@@ -123,8 +170,11 @@ class BackseatDriver:
 
     def __init__(self, mission: MissionConfig, link: Link, log: RunLog, *, law: str | None = None,
                  mode: str | None = None, dry_run: bool = False, time_scale: float = 1.0,
-                 lockstep: bool = False, lockstep_timeout_s: float = 2.0, setpoint_source=None):
+                 lockstep: bool = False, lockstep_timeout_s: float = 2.0, setpoint_source=None,
+                 say=None, status_every_s: float = 0.0):
         self.m = mission
+        self.say = say or (lambda text: None)
+        self.status_every_s = float(status_every_s)
         self.link = link
         self.log = log
         self.mode = mode or mission.driver.mode
@@ -144,6 +194,13 @@ class BackseatDriver:
         self.source = setpoint_source
         self._completed = False
         self.nav = NavState(mission.iver)
+        self.gate = NavGate(GateParams(mission.gate.max_speed, mission.gate.jump_allowance, mission.area_radius))
+        self.clock_check = ClockCheck(mission.watchdog.clock_window_s)
+        self._t0_ns = time.monotonic_ns()
+        self._starts: list[float] = []
+        self._slow_since: float | None = None
+        self.cycle_rate = math.nan
+        self._last_error = ""
         self.garbage = Counter()
         self.counts = Counter()
         self.watch = _Watch()
@@ -172,23 +229,41 @@ class BackseatDriver:
     # wire helpers
     # ------------------------------------------------------------------------------------------
 
-    def _send(self, msg, *, motion: bool = False, now: bool = False, guidance: bool = False) -> None:
+    def now(self) -> float:
+        """The mission clock (s): ``time.monotonic`` since the start times the time scale; in
+        lockstep (simulation) the tick time, which is the simulated frontseat's clock."""
+        if self.lockstep:
+            return self._tick * self.dt
+        return (time.monotonic_ns() - self._t0_ns) * 1e-9 * self.time_scale
+
+    def _send(self, msg, *, motion: bool = False, now: bool = False, guidance: bool = False,
+              safe: str = "") -> None:
         """Queue one sentence for this cycle's single write (``now``: write at once, monitor thread).
 
         ``guidance``: a command of the guidance loop; such a command still queued when the watchdog
-        trips (the monitor thread can trip it while the cycle is computing) is not sent."""
+        trips (the monitor thread can trip it while the cycle is computing) is not sent.
+        ``safe``: a safe-action send (its name); each is logged as a ``safe_action`` event with
+        whether it was written."""
         data = format_message(msg)
         if motion and self.dry_run:
             self.log.raw(self._tick, "d", data, "dry-run: not sent")
             return
         if not now:
-            self._out.append((data, guidance))
+            self._out.append((data, guidance, safe))
             return
         with self._lock:
             ok = self.link.write(data)
             if ok:
                 self.counts["lines_out"] += 1
         self.log.raw(self._tick, ">" if ok else "x", data, "" if ok else "write failed")
+        if safe:
+            self._safe_logged(safe, data, ok)
+
+    def _safe_logged(self, why: str, data: bytes, ok: bool) -> None:
+        self.counts["safe_sent" if ok else "safe_failed"] += 1
+        self.log.event(self._tick, self._tick * self.dt, "safe_action", action=self.m.watchdog.action, why=why,
+                       sentence=data.decode("ascii").rstrip(), written=ok,
+                       **({} if ok else {"error": self.link.stats.last_error or "link down"}))
 
     def _flush_out(self) -> None:
         """Write the cycle's sentences in one write (one TCP segment on ``socket://``)."""
@@ -196,18 +271,20 @@ class BackseatDriver:
             return
         out, self._out = self._out, []
         if self.watch.tripped or self._stop_reason is not None:
-            for data, guidance in out:
+            for data, guidance, _ in out:
                 if guidance:
                     self.log.raw(self._tick, "d", data, "not sent: watchdog tripped or stop requested")
             out = [e for e in out if not e[1]]
             if not out:
                 return
         with self._lock:
-            ok = self.link.write(b"".join(data for data, _ in out))
+            ok = self.link.write(b"".join(data for data, _, _ in out))
             if ok:
                 self.counts["lines_out"] += len(out)
-        for data, _ in out:
+        for data, _, safe in out:
             self.log.raw(self._tick, ">" if ok else "x", data, "" if ok else "write failed")
+            if safe:
+                self._safe_logged(safe, data, ok)
 
     def _ingest(self, lines) -> None:
         for item in lines:
@@ -220,19 +297,59 @@ class BackseatDriver:
                 self.log.raw(self._tick, "!", msg.line, f"{msg.reason}: {msg.detail}")
                 continue
             self.counts["lines_in"] += 1
+            t = self.now()
+            if isinstance(msg, OSI) and msg.lat_deg is not None and msg.lon_deg is not None:
+                x, y = self.frame.to_ne(msg.lat_deg, msg.lon_deg)
+                v = self.gate.check(t, msg.lat_deg, msg.lon_deg, x, y)
+                if not v.accepted:
+                    self.counts["nav_rejected"] += 1
+                    self.log.raw(self._tick, "<", item, f"rejected: {v.reason}: {v.detail}")
+                    self.log.event(self._tick, self._tick * self.dt, "nav_rejected", reason=v.reason, detail=v.detail,
+                                   lat=msg.lat_deg, lon=msg.lon_deg, x=x, y=y)
+                    continue
             self.log.raw(self._tick, "<", item)
+            if isinstance(msg, GPRMC):
+                self._clock_sample(msg, t)
             if isinstance(msg, ACK) and msg.msg_type == 8:
                 self._acked = True
             elif isinstance(msg, ACK) and msg.status != 0:
                 self.log.event(self._tick, self._tick * self.dt, "frontseat_nack",
                                msg_type=iver.ACK_TYPES.get(msg.msg_type, msg.msg_type), error=msg.error)
-            self.nav.update(msg, self._tick)
+            self.nav.update(msg, self._tick, t)
+
+    def _clock_sample(self, msg: GPRMC, t: float) -> None:
+        fs = utc_seconds(msg.utc)
+        if fs is None or self.watch.tripped or self.lockstep:  # lockstep: one clock by construction
+            return
+        ratio = self.clock_check.sample(fs, t)
+        if ratio is not None and abs(ratio - 1.0) > self.m.watchdog.clock_tolerance:
+            self._trip("clock_mismatch",
+                       f"the frontseat's navigation clock runs at {ratio:.2f} x the backseat's (over "
+                       f"{self.m.watchdog.clock_window_s:g} s; tolerance {self.m.watchdog.clock_tolerance:g}): "
+                       f"different --time-scale on the two sides?", ratio=ratio)
+
+    def _link_events(self) -> None:
+        for kind, detail in self.link.pop_events():
+            self.log.event(self._tick, self._tick * self.dt, kind, detail=detail)
+            if kind == "link_open_failed":
+                if detail != self._last_error:
+                    self.say(f"auvguide backseat: cannot open {self.link.url}: {detail} (retrying every "
+                             f"{self.link.reconnect_interval_s:g} s)")
+                self._last_error = detail
+            elif kind == "link_lost":
+                self.say(f"auvguide backseat: link lost: {detail}")
+                self._last_error = ""
+            elif kind == "link_open":
+                if self._last_error or self.link.stats.opens > 1:
+                    self.say(f"auvguide backseat: link open: {detail}")
+                self._last_error = ""
+                if self.watch.tripped:  # a safe action, once decided, goes out on every reconnect
+                    self._safe_action(now=True, why="reconnect")
 
     def _read_phase(self, pacer: RealTimePacer) -> None:
         """Collect this tick's lines (lockstep: until the ACK of the previous ``$OSD``)."""
         self.link.poll()
-        for kind, detail in self.link.pop_events():
-            self.log.event(self._tick, self._tick * self.dt, kind, detail=detail)
+        self._link_events()
         if not (self.lockstep and self.link.connected and self._tick > 0):
             self._ingest(self.link.read_lines())
             return
@@ -247,8 +364,7 @@ class BackseatDriver:
                 self.counts["lockstep_timeouts"] += 1
                 break
             self.link.wait_readable(min(left, 0.05))
-        for kind, detail in self.link.pop_events():
-            self.log.event(self._tick, self._tick * self.dt, kind, detail=detail)
+        self._link_events()
 
     # ------------------------------------------------------------------------------------------
     # watchdog
@@ -260,22 +376,32 @@ class BackseatDriver:
         with self._trip_lock:
             if self.watch.tripped:
                 return False
-            self.watch = _Watch(True, reason, self._tick)
+            self.watch = _Watch(True, reason, self._tick, self.now(), detail)
         self.log.event(self._tick, self._tick * self.dt, "watchdog", reason=reason, detail=detail,
-                       action=self.m.watchdog.action, **extra)
+                       action=self.m.watchdog.action, t_trip=self.now(), **extra)
+        if self.status_every_s > 0:
+            self.say(f"auvguide backseat: watchdog: {reason}: {detail} -> {self.m.watchdog.action}")
         if now:
-            self.log.flush()  # the loop may never come back to flush it
-        self._safe_action(first=True, now=now)
+            try:
+                self.log.flush()  # the loop may never come back to flush it
+            except LogWriteError:
+                pass  # the loop sees the failed log at its next row
+        self._safe_action(now=now, why="trip")
         return True
 
-    def _safe_action(self, first: bool = False, now: bool = False) -> None:
+    def _safe_action(self, now: bool = False, why: str = "cycle") -> None:
+        """Send the watchdog's safe action (queued for this cycle's write; ``now``: at once).
+
+        Once tripped the driver calls it every cycle and on every reconnect until it exits, so a
+        ``stop`` or ``surface`` decided while the link is down still reaches the frontseat."""
         act = self.m.watchdog.action
         if act == "surface":
             psi = self._last_psi if hasattr(self, "_last_psi") else 0.0
             self._send(oms_from_si(self.m.iver, ServoCommand(psi, 0.0, self.m.driver.max_pitch, 0.0,
-                                                             self.m.driver.command_timeout_s)), motion=True, now=now)
-        elif act == "stop" and first:
-            self._send(OMSTOP(0), motion=True, now=now)
+                                                             self.m.driver.command_timeout_s)), motion=True, now=now,
+                       safe=why)
+        elif act == "stop":
+            self._send(OMSTOP(0), motion=True, now=now, safe=why)
         # handback: nothing to send; the frontseat resumes its mission when the last command expires
 
     def _monitor(self) -> None:
@@ -286,7 +412,7 @@ class BackseatDriver:
         a loop stuck in a write holds the link, so on a blocked line it goes out (or fails) only when
         that write returns: ``handback`` then relies on the frontseat's command timeout."""
         limit_ns = int(self.m.watchdog.loop_timeout_s / self.time_scale * 1e9)
-        while not self._stop_monitor.wait(min(0.05, limit_ns * 1e-9 / 4)):
+        while not self._stop_monitor.wait(min(0.02, limit_ns * 1e-9 / 4)):
             if self.watch.tripped:
                 continue
             stalled_ns = time.monotonic_ns() - self._last_cycle_ns
@@ -355,12 +481,50 @@ class BackseatDriver:
             pitch_pid_step(self._pp, self._ps, 0.0, 0.1, 0.0, self.dt)
         self._warmed = True
 
+    def _rate_alarm(self) -> None:
+        """The cycle-rate alarm: the loop below ``min_rate_fraction`` of ``rate_hz`` (measured over
+        the last ``max(2 s, 10 periods)`` of the mission clock) for longer than ``rate_alarm_s``."""
+        wd = self.m.watchdog
+        t = self.now()
+        self._starts.append(t)
+        window = max(2.0, 10 * self.dt)
+        while self._starts and self._starts[0] < t - window:
+            self._starts.pop(0)
+        if t < window:
+            return
+        n = len(self._starts)
+        span = self._starts[-1] - self._starts[0]
+        rate = (n - 1) / span if n >= 2 and span > 0 else 1.0 / max(window, 1e-9)
+        self.cycle_rate = rate
+        if self.lockstep or self.watch.tripped:
+            return
+        if rate < wd.min_rate_fraction * self.m.driver.rate_hz:
+            if self._slow_since is None:
+                self._slow_since = t
+            elif t - self._slow_since >= wd.rate_alarm_s:
+                self._trip("cycle_rate", f"loop at {rate:.2f} Hz < {wd.min_rate_fraction:g} x {self.m.driver.rate_hz:g} Hz "
+                                         f"for {t - self._slow_since:.2f} s >= {wd.rate_alarm_s:g} s",
+                           rate_hz=rate, slow_for_s=t - self._slow_since)
+        else:
+            self._slow_since = None
+
+    def _status(self, row: dict, state: str) -> None:
+        def f(key, fmt):
+            v = row.get(key)
+            return "-" if v is None or (isinstance(v, float) and not math.isfinite(v)) else format(v, fmt)
+
+        self.say(f"backseat: t {self._tick * self.dt:7.1f} s  {state:<9} leg {f('k_active', 'd')}  "
+                 f"y_e {f('y_e', '+.2f')} m  z_e {f('z_e', '+.2f')} m  nav age {f('nav_age', '.2f')} s  "
+                 f"rate {f('cycle_rate', '.1f')} Hz  link {'up' if self.link.connected else 'DOWN'}"
+                 f"{'  watchdog ' + self.watch.reason if self.watch.tripped else ''}")
+
     def run(self) -> Outcome:
         if not self._warmed:
             self._warm_up()
         m, d = self.m, self.m.driver
         self.log.event(0, 0.0, "start", law=self.source.name, mode=self.mode, dry_run=self.dry_run,
                        lockstep=self.lockstep, time_scale=self.time_scale, url=self.link.url)
+        self._t0_ns = time.monotonic_ns()
         self.link.open()
         pacer = RealTimePacer(self.dt, self.time_scale)
         monitor = None
@@ -368,22 +532,24 @@ class BackseatDriver:
             self._last_cycle_ns = time.monotonic_ns()  # the warm-up and the link opening are no stall
             monitor = threading.Thread(target=self._monitor, name="backseat-watchdog", daemon=True)
             monitor.start()
-        start_limit = int(math.ceil(d.startup_timeout_s / self.dt))
-        max_ticks = int(math.ceil(d.max_duration_s / self.dt))
-        exit_ticks = int(math.ceil(m.watchdog.exit_after_s / self.dt))
+        exit_s = m.watchdog.exit_after_s
         complete_tick = -1
         outcome: Outcome | None = None
         state = "wait_nav"
         late = 0.0
+        next_status = time.monotonic() + self.status_every_s
+        wp0 = m.waypoints_ned()[0]
         try:
             k = 0
             while outcome is None:
                 self._tick = k
                 self._read_phase(pacer)
                 t_cycle0 = time.perf_counter()
-                sol = self.nav.solution(self.frame, k, self.dt)
-                row: dict = {"tick": k, "t": k * self.dt, "t_wall": time.time(), "wake_late": late,
-                             "link_up": self.link.connected}
+                self._rate_alarm()
+                t_now = self.now()
+                sol = self.nav.solution(self.frame, k, self.dt, t_now)
+                row: dict = {"tick": k, "t": k * self.dt, "t_wall": time.time(), "t_mono": time.monotonic(),
+                             "wake_late": late, "link_up": self.link.connected, "cycle_rate": self.cycle_rate}
                 if sol is not None:
                     row.update({f: getattr(sol, f) for f in ("lat", "lon", "x", "y", "z", "phi", "theta", "psi", "U",
                                                              "u", "v", "w", "alpha", "beta", "nav_age", "att_age",
@@ -392,21 +558,33 @@ class BackseatDriver:
                 if stop is not None:
                     # stop commanding, take the safe action (handback: nothing to send), end the run
                     state = "stopped"
-                    self._safe_action(first=not self.watch.tripped)
+                    self._safe_action(why="stop")
                     outcome = Outcome("interrupted", stop, k)
                 else:
-                    if state == "wait_nav":
+                    if state == "wait_nav" and not self.watch.tripped:
                         if sol is not None:
-                            state = "active"
-                            self.log.event(k, k * self.dt, "navigation", detail="first fix", x=sol.x, y=sol.y, z=sol.z)
-                        elif k >= start_limit:
-                            outcome = Outcome("no_navigation", f"no navigation within {d.startup_timeout_s} s", k)
+                            dist = math.hypot(sol.x - wp0[0], sol.y - wp0[1])
+                            if dist > m.max_start_distance:
+                                outcome = Outcome("start_refused",
+                                                  f"first fix is {dist:.0f} m from the first waypoint, more than "
+                                                  f"mission.max_start_distance_m = {m.max_start_distance:g} m", k)
+                                self.log.event(k, k * self.dt, "start_refused", detail=outcome.reason, x=sol.x,
+                                               y=sol.y)
+                            else:
+                                state = "active"
+                                self.log.event(k, k * self.dt, "navigation", detail="first fix", x=sol.x, y=sol.y,
+                                               z=sol.z)
+                        elif t_now >= d.startup_timeout_s - 1e-9:
+                            why = f"; last link error: {self.link.stats.last_error}" if self.link.stats.last_error else ""
+                            outcome = Outcome("no_navigation", f"no navigation within {d.startup_timeout_s} s{why}", k)
                     if state == "active" and not self.watch.tripped and sol is not None:
                         lim = m.watchdog.nav_timeout_s
                         if sol.nav_age > lim:
-                            self._trip("nav_timeout", f"position {sol.nav_age:.2f} s old > {lim} s")
+                            self._trip("nav_timeout", f"position {sol.nav_age:.2f} s old > {lim} s",
+                                       age_s=sol.nav_age)
                         elif sol.att_age > lim:
-                            self._trip("attitude_timeout", f"attitude {sol.att_age:.2f} s old > {lim} s")
+                            self._trip("attitude_timeout", f"attitude {sol.att_age:.2f} s old > {lim} s",
+                                       age_s=sol.att_age)
                     if state == "active" and not self.watch.tripped:
                         row.update(self._guidance_cycle(sol))
                         if self._completed and complete_tick < 0:
@@ -417,24 +595,38 @@ class BackseatDriver:
                     if self.watch.tripped:
                         if state != "tripped":
                             state = "tripped"
-                        elif m.watchdog.action == "surface":
-                            self._safe_action()
-                        if k - self.watch.tick >= exit_ticks:
+                            if self.watch.tick != k:  # tripped between cycles (monitor): no send queued yet
+                                self._safe_action()
+                        elif not any(e[2] for e in self._out):
+                            self._safe_action()  # the safe action, re-sent every cycle until exit
+                        if t_now - self.watch.t >= exit_s - 1e-9:
                             outcome = Outcome("watchdog", self.watch.reason, k)
                     if state == "completed" and k > complete_tick:
                         outcome = Outcome("completed",
                                           f"waypoint list completed at t = {complete_tick * self.dt:.1f} s", k)
-                    if outcome is None and k >= max_ticks:
+                    if outcome is None and t_now >= d.max_duration_s - 1e-9:
                         outcome = Outcome("timeout", f"mission time limit {d.max_duration_s} s", k)
                 if k % d.osd_every == 0 and outcome is None:
                     self._send(OSD(d.osd_requests))
                 self._flush_out()
                 row.update({"state": state, "watchdog": int(self.watch.tripped), "watchdog_reason": self.watch.reason,
                             "lines_in": self.counts["lines_in"], "lines_out": self.counts["lines_out"],
-                            "garbage": sum(self.garbage.values()),
+                            "garbage": sum(self.garbage.values()), "nav_rejected": self.counts["nav_rejected"],
                             "cycle_latency": time.perf_counter() - t_cycle0})
-                self.log.cycle(row)
+                try:
+                    self.log.cycle(row)
+                except LogWriteError as exc:
+                    self.counts["log_failures"] += 1
+                    if not self.watch.tripped:
+                        self._trip("log_failed", f"log write failed: {exc.strerror or exc}")
+                        state = "tripped"
+                        self._flush_out()
+                    else:
+                        self.say(f"auvguide backseat: log write failed: {exc.strerror or exc}")
                 self._last_cycle_ns = time.monotonic_ns()
+                if self.status_every_s > 0 and time.monotonic() >= next_status:
+                    next_status = time.monotonic() + self.status_every_s
+                    self._status(row, state)
                 k += 1
                 if outcome is None:
                     if self.lockstep and self.link.connected:
@@ -446,7 +638,7 @@ class BackseatDriver:
             outcome = Outcome("interrupted", "KeyboardInterrupt", self._tick)
             self._out = []
             self._stop_reason = outcome.reason
-            self._safe_action(first=not self.watch.tripped)
+            self._safe_action(why="stop")
             self._flush_out()
         finally:
             self._stop_monitor.set()
@@ -455,10 +647,16 @@ class BackseatDriver:
             self.log.event(self._tick, self._tick * self.dt, "end", status=outcome.status if outcome else "error",
                            reason=outcome.reason if outcome else "exception", garbage=dict(self.garbage),
                            lines_in=self.counts["lines_in"], lines_out=self.counts["lines_out"],
+                           nav_rejected=dict((r, n) for r, n in self.gate.by_reason.items() if n),
+                           safe_sent=self.counts["safe_sent"], safe_failed=self.counts["safe_failed"],
                            disconnects=self.link.stats.disconnects, opens=self.link.stats.opens,
+                           open_failures=self.link.stats.open_failures,
                            lockstep_timeouts=self.counts["lockstep_timeouts"], rebases=pacer.rebases,
                            **({"action": m.watchdog.action} if outcome and outcome.status == "interrupted" else {}))
-            self.log.flush()
+            try:
+                self.log.flush()
+            except LogWriteError:
+                pass
         return outcome
 
     def request_stop(self, reason: str = "stop requested") -> None:

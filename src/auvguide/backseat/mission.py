@@ -24,14 +24,37 @@ SAFE_ACTIONS = ("handback", "surface", "stop")
 ON_COMPLETE = ("handback", "surface", "stop")
 
 
-def _num(key: str, v: Any, *, lo: float = -math.inf, hi: float = math.inf, positive: bool = False) -> float:
+def _num(key: str, v: Any, *, lo: float = -math.inf, hi: float = math.inf, positive: bool = False,
+         unit: str = "") -> float:
+    """A finite number in ``[lo, hi]`` (``positive``: > 0). Bounds and value are in the key's unit
+    (``unit`` is appended to the message)."""
+    u = f" {unit}" if unit else ""
     if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise ConfigError(key, f"must be a number, got {v!r}")
+        raise ConfigError(key, f"must be a number{' (' + unit + ')' if unit else ''}, got {v!r}")
     x = float(v)
     if not math.isfinite(x) or x < lo or x > hi or (positive and x <= 0.0):
-        cond = f"in [{lo}, {hi}]" + (" and > 0" if positive else "")
-        raise ConfigError(key, f"must be finite and {cond}, got {v!r}")
+        parts = []
+        if positive and lo <= 0.0:
+            parts.append("> 0")
+        elif math.isfinite(lo):
+            parts.append(f">= {lo:g}")
+        if math.isfinite(hi):
+            parts.append(f"<= {hi:g}")
+        cond = " and ".join(parts)
+        raise ConfigError(key, f"must be finite{' and ' + cond if cond else ''}{u}, got {v!r}")
     return x
+
+
+def _bool(key: str, v: Any) -> bool:
+    if not isinstance(v, bool):
+        raise ConfigError(key, f"must be true or false (a TOML boolean), got {v!r}")
+    return v
+
+
+def _str(key: str, v: Any) -> str:
+    if not isinstance(v, str) or not v:
+        raise ConfigError(key, f"must be a non-empty string, got {v!r}")
+    return v
 
 
 def _int(key: str, v: Any, *, lo: int, hi: int) -> int:
@@ -41,7 +64,7 @@ def _int(key: str, v: Any, *, lo: int, hi: int) -> int:
 
 
 def _choice(key: str, v: Any, options: tuple[str, ...]) -> str:
-    if v not in options:
+    if not isinstance(v, str) or v not in options:
         raise ConfigError(key, f"must be one of {', '.join(map(repr, options))}, got {v!r}")
     return v
 
@@ -77,19 +100,52 @@ class WatchdogConfig:
     non-finite command trips it at once. ``action``: ``handback`` (stop commanding; the frontseat
     resumes its own mission when the last command's timeout expires), ``surface`` (command depth 0
     at the last heading, zero speed... re-sent every cycle while the link is up) or ``stop``
-    (``$OMSTOP``). ``exit_after_s``: keep logging this long after a trip, then exit.
+    (``$OMSTOP``). ``exit_after_s``: keep logging (and re-sending the safe action every cycle) this long after a
+    trip, then exit. ``min_rate_fraction``, ``rate_alarm_s``: the loop running below this fraction
+    of ``rate_hz`` for longer than ``rate_alarm_s`` trips ``cycle_rate``. ``clock_tolerance``,
+    ``clock_window_s``: the frontseat's navigation clock (``$GPRMC`` UTC) advancing at a rate that
+    differs from the backseat's by more than this fraction over ``clock_window_s`` trips
+    ``clock_mismatch`` (e.g. the two run at different ``--time-scale``).
+    All times are s on the backseat's monotonic clock (times the time scale).
     """
 
     nav_timeout_s: float = 2.0
     loop_timeout_s: float = 1.0
     action: str = "handback"
     exit_after_s: float = 10.0
+    min_rate_fraction: float = 0.8
+    rate_alarm_s: float = 3.0
+    clock_tolerance: float = 0.2
+    clock_window_s: float = 10.0
 
     def __post_init__(self):
-        _num("watchdog.nav_timeout_s", self.nav_timeout_s, positive=True)
-        _num("watchdog.loop_timeout_s", self.loop_timeout_s, positive=True)
+        _num("watchdog.nav_timeout_s", self.nav_timeout_s, positive=True, hi=3600.0, unit="s")
+        _num("watchdog.loop_timeout_s", self.loop_timeout_s, positive=True, hi=3600.0, unit="s")
         _choice("watchdog.action", self.action, SAFE_ACTIONS)
-        _num("watchdog.exit_after_s", self.exit_after_s, lo=0.0)
+        _num("watchdog.exit_after_s", self.exit_after_s, lo=0.0, hi=3600.0, unit="s")
+        _num("watchdog.min_rate_fraction", self.min_rate_fraction, positive=True, hi=1.0)
+        _num("watchdog.rate_alarm_s", self.rate_alarm_s, positive=True, hi=3600.0, unit="s")
+        _num("watchdog.clock_tolerance", self.clock_tolerance, positive=True, hi=0.9)
+        _num("watchdog.clock_window_s", self.clock_window_s, positive=True, hi=3600.0, unit="s")
+
+
+@dataclass(frozen=True)
+class GateConfig:
+    """The navigation plausibility gate (:mod:`auvguide.backseat.gate`).
+
+    ``max_speed``: fastest plausible speed over ground (m/s); ``jump_allowance``: a one-off
+    position step (m) allowed on top (a GPS fix correcting dead reckoning at the surface);
+    ``area_margin``: fixes farther than the farthest waypoint plus this (m) from the origin are
+    rejected."""
+
+    max_speed: float = 4.0
+    jump_allowance: float = 25.0
+    area_margin: float = 1000.0
+
+    def __post_init__(self):
+        _num("gate.max_speed_mps", self.max_speed, positive=True, hi=100.0, unit="m/s")
+        _num("gate.jump_allowance_m", self.jump_allowance, positive=True, hi=1e5, unit="m")
+        _num("gate.area_margin_m", self.area_margin, positive=True, hi=1e6, unit="m")
 
 
 @dataclass(frozen=True)
@@ -116,7 +172,7 @@ class OmpConfig:
     def __post_init__(self):
         for f in ("heading_Kp", "heading_Kd", "heading_Ki", "pitch_Kp", "pitch_Kd", "pitch_Ki"):
             _num(f"omp.{f}", getattr(self, f), lo=0.0)
-        _num("omp.fin_max_deg", self.fin_max, positive=True, hi=math.pi / 2)
+        _num("omp.fin_max_deg", math.degrees(self.fin_max), positive=True, hi=90.0, unit="deg")
         for f in ("rudder_sign", "stern_sign"):
             if getattr(self, f) not in (1, -1):
                 raise ConfigError(f"omp.{f}", f"must be 1 or -1, got {getattr(self, f)!r}")
@@ -153,18 +209,20 @@ class DriverConfig:
     max_duration_s: float = 1800.0
 
     def __post_init__(self):
-        _num("driver.rate_hz", self.rate_hz, positive=True, hi=100.0)
+        _num("driver.rate_hz", self.rate_hz, positive=True, hi=100.0, unit="Hz")
         _choice("driver.mode", self.mode, MODES)
         _int("driver.command_every", self.command_every, lo=1, hi=10000)
         _int("driver.command_timeout_s", self.command_timeout_s, lo=1, hi=120)
         _int("driver.osd_every", self.osd_every, lo=1, hi=10000)
+        if not isinstance(self.osd_requests, (tuple, list)) or not self.osd_requests:
+            raise ConfigError("driver.osd_requests", f"must be a non-empty array of letters, got {self.osd_requests!r}")
         for r in self.osd_requests:
             _choice("driver.osd_requests", r, ("G", "C", "S", "P", "Y", "D"))
-        _num("driver.max_pitch_deg", self.max_pitch, positive=True, hi=math.pi / 2)
-        _num("driver.oms_depth_lookahead_m", self.oms_depth_lookahead, positive=True)
-        _num("driver.max_depth_m", self.max_depth, positive=True)
-        _num("driver.startup_timeout_s", self.startup_timeout_s, positive=True)
-        _num("driver.max_duration_s", self.max_duration_s, positive=True)
+        _num("driver.max_pitch_deg", math.degrees(self.max_pitch), positive=True, hi=90.0, unit="deg")
+        _num("driver.oms_depth_lookahead_m", self.oms_depth_lookahead, positive=True, hi=1000.0, unit="m")
+        _num("driver.max_depth_m", self.max_depth, positive=True, hi=6000.0, unit="m")
+        _num("driver.startup_timeout_s", self.startup_timeout_s, positive=True, hi=86400.0, unit="s")
+        _num("driver.max_duration_s", self.max_duration_s, positive=True, hi=7 * 86400.0, unit="s")
         if self.command_every * self.period > self.command_timeout_s / 4.0:
             raise ConfigError(
                 "driver.command_every",
@@ -187,7 +245,7 @@ class MissionConfig:
     acceptance_radius: float = 5.0
     switching: str = "sphere-or-passed-end"
     origin: tuple[float, float] | None = None
-    geodesy: str = "flat-earth"
+    geodesy: str = "ltp"
     on_complete: str = "handback"
     law: str = "afxtlos"
     law_params: Mapping[str, Mapping[str, float]] = field(default_factory=dict)
@@ -195,19 +253,55 @@ class MissionConfig:
     watchdog: WatchdogConfig = field(default_factory=WatchdogConfig)
     iver: IverConfig = field(default_factory=IverConfig)
     omp: OmpConfig = field(default_factory=OmpConfig)
+    gate: GateConfig = field(default_factory=GateConfig)
     fsync: bool = True
+    max_leg: float = 2000.0
+    max_start_distance: float = 500.0
 
     def __post_init__(self):
         if len(self.waypoints) < 2:
             raise ConfigError("mission.waypoints", f"need at least 2 waypoints, got {len(self.waypoints)}")
-        _num("mission.speed_mps", self.speed, positive=True, hi=10.0)
-        _num("mission.acceptance_radius_m", self.acceptance_radius, positive=True)
+        _num("mission.speed_mps", self.speed, positive=True, hi=10.0, unit="m/s")
+        _num("mission.acceptance_radius_m", self.acceptance_radius, positive=True, hi=1000.0, unit="m")
+        _num("mission.max_leg_m", self.max_leg, positive=True, hi=1e6, unit="m")
+        _num("mission.max_start_distance_m", self.max_start_distance, positive=True, hi=1e6, unit="m")
         _choice("mission.geodesy", self.geodesy, PROJECTIONS)
         _choice("mission.on_complete", self.on_complete, ON_COMPLETE)
+        _bool("log.fsync", self.fsync)
         for i, wp in enumerate(self.waypoints):
-            _num(f"mission.waypoints[{i}].lat_deg", wp.lat_deg, lo=-85.0, hi=85.0)
-            _num(f"mission.waypoints[{i}].lon_deg", wp.lon_deg, lo=-180.0, hi=180.0)
-            _num(f"mission.waypoints[{i}].depth_m", wp.depth, lo=0.0, hi=self.driver.max_depth)
+            _num(f"mission.waypoints[{i}].lat_deg", wp.lat_deg, lo=-85.0, hi=85.0, unit="deg")
+            _num(f"mission.waypoints[{i}].lon_deg", wp.lon_deg, lo=-180.0, hi=180.0, unit="deg")
+            _num(f"mission.waypoints[{i}].depth_m", wp.depth, lo=0.0, hi=self.driver.max_depth, unit="m")
+        # timeouts of at least one cycle
+        per = self.driver.period
+        for key, v in (("watchdog.nav_timeout_s", self.watchdog.nav_timeout_s),
+                       ("watchdog.loop_timeout_s", self.watchdog.loop_timeout_s),
+                       ("watchdog.rate_alarm_s", self.watchdog.rate_alarm_s),
+                       ("driver.startup_timeout_s", self.driver.startup_timeout_s)):
+            if v < per:
+                raise ConfigError(key, f"must be at least one cycle (1 / driver.rate_hz = {per:g} s), got {v!r}")
+        if self.watchdog.clock_window_s < 5 * per:
+            raise ConfigError("watchdog.clock_window_s", f"must be at least 5 cycles ({5 * per:g} s), "
+                                                         f"got {self.watchdog.clock_window_s!r}")
+        fr = self.frame
+        ned = [fr.to_ned(w.lat_deg, w.lon_deg, w.depth) for w in self.waypoints]
+        for i in range(1, len(ned)):
+            d = math.dist(ned[i - 1][:2], ned[i][:2])
+            if d > self.max_leg:
+                raise ConfigError(f"mission.waypoints[{i}]",
+                                  f"leg {i} from waypoint {i - 1} is {d:.0f} m long, more than mission.max_leg_m = "
+                                  f"{self.max_leg:g} m (a sign or digit error in lat_deg/lon_deg?)")
+        if self.origin is not None:
+            d = math.hypot(*ned[0][:2])
+            if d > self.max_leg:
+                raise ConfigError("mission.origin", f"is {d:.0f} m from the first waypoint, more than "
+                                                    f"mission.max_leg_m = {self.max_leg:g} m")
+
+    @property
+    def area_radius(self) -> float:
+        """Radius (m) about the origin within which a fix is plausible (farthest waypoint + margin)."""
+        wp = self.waypoints_ned()
+        return float(np.max(np.hypot(wp[:, 0], wp[:, 1]))) + self.gate.area_margin
 
     @property
     def frame(self) -> LocalFrame:
@@ -264,10 +358,10 @@ def _law_params(table: Mapping) -> dict[str, dict[str, float]]:
 
 def mission_from_dict(doc: Mapping) -> MissionConfig:
     """Build and validate a :class:`MissionConfig` from a parsed TOML document."""
-    _no_unknown("", doc, ("mission", "guidance", "driver", "watchdog", "iver", "omp", "log"))
+    _no_unknown("", doc, ("mission", "guidance", "driver", "watchdog", "iver", "omp", "log", "gate"))
     m = _table("mission", doc.get("mission", {}))
     _no_unknown("mission", m, ("name", "speed_mps", "acceptance_radius_m", "switching", "origin", "geodesy",
-                               "on_complete", "waypoints"))
+                               "on_complete", "waypoints", "max_leg_m", "max_start_distance_m"))
     wps_raw = m.get("waypoints")
     if not isinstance(wps_raw, list):
         raise ConfigError("mission.waypoints", "must be an array of tables {lat_deg, lon_deg, depth_m}")
@@ -295,6 +389,8 @@ def mission_from_dict(doc: Mapping) -> MissionConfig:
         elif k in ("oms_depth_lookahead_m", "max_depth_m"):
             dkw[k[:-2]] = v
         elif k == "osd_requests":
+            if not isinstance(v, list) or not all(isinstance(r, str) for r in v):
+                raise ConfigError("driver.osd_requests", f"must be an array of letters (G, C, S, P, Y, D), got {v!r}")
             dkw[k] = tuple(v)
         elif k in {f.name for f in fields(DriverConfig)} and k not in ("max_pitch", "oms_depth_lookahead", "max_depth"):
             dkw[k] = v
@@ -304,6 +400,11 @@ def mission_from_dict(doc: Mapping) -> MissionConfig:
     _no_unknown("watchdog", wd, [f.name for f in fields(WatchdogConfig)])
     iv = _table("iver", doc.get("iver", {}))
     _no_unknown("iver", iv, [f.name for f in fields(IverConfig)])
+    if "require_checksum" in iv:
+        _bool("iver.require_checksum", iv["require_checksum"])
+    gt = _table("gate", doc.get("gate", {}))
+    _no_unknown("gate", gt, ("max_speed_mps", "jump_allowance_m", "area_margin_m"))
+    gkw = {k.rsplit("_", 1)[0]: v for k, v in gt.items()}
     om = dict(_table("omp", doc.get("omp", {})))
     okw: dict[str, Any] = {}
     for k, v in om.items():
@@ -315,16 +416,18 @@ def mission_from_dict(doc: Mapping) -> MissionConfig:
             raise ConfigError(f"omp.{k}", "unknown key")
     lg = _table("log", doc.get("log", {}))
     _no_unknown("log", lg, ("fsync",))
+    for k in ("max_leg_m", "max_start_distance_m", "speed_mps", "acceptance_radius_m"):
+        if k in m:
+            _num(f"mission.{k}", m[k])
     try:
         iver = IverConfig(**iv)
     except ConfigError as exc:
         raise ConfigError(f"iver.{exc.field}", str(exc).split(": ", 1)[-1]) from None
-    name = m.get("name", "mission")
-    if not isinstance(name, str) or not name:
-        raise ConfigError("mission.name", "must be a non-empty string")
+    name = _str("mission.name", m.get("name", "mission"))
     law = g.get("law", "afxtlos")
     if not isinstance(law, str):
         raise ConfigError("guidance.law", "must be a law name")
+    _str("mission.switching", m.get("switching", "sphere-or-passed-end"))
     cfg = MissionConfig(
         name=name,
         waypoints=tuple(wps),
@@ -332,7 +435,7 @@ def mission_from_dict(doc: Mapping) -> MissionConfig:
         acceptance_radius=m.get("acceptance_radius_m", 5.0),
         switching=m.get("switching", "sphere-or-passed-end"),
         origin=origin,
-        geodesy=m.get("geodesy", "flat-earth"),
+        geodesy=m.get("geodesy", "ltp"),
         on_complete=m.get("on_complete", "handback"),
         law=law,
         law_params=_law_params(g),
@@ -340,7 +443,10 @@ def mission_from_dict(doc: Mapping) -> MissionConfig:
         watchdog=WatchdogConfig(**wd),
         iver=iver,
         omp=OmpConfig(**okw),
-        fsync=bool(lg.get("fsync", True)),
+        gate=GateConfig(**gkw),
+        fsync=_bool("log.fsync", lg.get("fsync", True)),
+        max_leg=m.get("max_leg_m", 2000.0),
+        max_start_distance=m.get("max_start_distance_m", 500.0),
     )
     cfg.make_law()  # unknown law or bad gains fail here, naming the key
     cfg.make_policy()
@@ -352,9 +458,13 @@ def load_mission(path: str | Path) -> MissionConfig:
     try:
         doc = tomllib.loads(p.read_text(encoding="utf-8"))
     except FileNotFoundError:
-        raise ConfigError("mission", f"file not found: {p}") from None
+        raise ConfigError("--mission", f"file not found: {p}") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError("--mission", f"{p} is not UTF-8 text (byte {exc.start}: {exc.reason})") from None
+    except OSError as exc:
+        raise ConfigError("--mission", f"cannot read {p}: {exc.strerror or exc}") from None
     except tomllib.TOMLDecodeError as exc:
-        raise ConfigError("mission", f"{p}: not valid TOML: {exc}") from None
+        raise ConfigError("--mission", f"{p}: not valid TOML: {exc}") from None
     return mission_from_dict(doc)
 
 
@@ -362,7 +472,7 @@ def field_mission_waypoints(lat0: float = 40.4237, lon0: float = -86.9212, leg: 
                             depth: float = 2.0) -> list[tuple[float, float, float]]:
     """The paper's field mission shape: surface start, two waypoints at ``depth``, surface end,
     legs of ``leg`` m (north, east, south), as (lat_deg, lon_deg, depth_m)."""
-    fr = LocalFrame(lat0, lon0)
+    fr = LocalFrame(lat0, lon0, projection="ltp")
     ned = [(0.0, 0.0, 0.0), (leg, 0.0, depth), (leg, leg, depth), (0.0, leg, 0.0)]
     out = []
     for x, y, z in ned:
@@ -385,7 +495,9 @@ name = "field-straight"
 speed_mps = 1.5              # commanded speed through the water (OMS speed is sent in knots)
 acceptance_radius_m = 5.0    # waypoint acceptance sphere (paper eq. wpt_acceptance_R)
 switching = "sphere-or-passed-end"  # auvguide.paths.switching policy: the sphere, or passing the leg's end
-geodesy = "flat-earth"       # or "ltp" (exact local tangent plane); see docs/backseat.md for the error
+geodesy = "ltp"              # exact WGS-84 local tangent plane (or "flat-earth"; see docs/backseat.md)
+max_leg_m = 2000.0           # a longer leg is refused (a sign or digit error in a waypoint)
+max_start_distance_m = 500.0 # first fix farther than this from the first waypoint: refuse to start
 on_complete = "handback"     # handback | surface | stop
 # origin = {{ lat_deg = 40.4237, lon_deg = -86.9212 }}
 waypoints = [
@@ -456,7 +568,16 @@ max_duration_s = 1800.0
 nav_timeout_s = 2.0          # navigation older than this -> safe action
 loop_timeout_s = 1.0         # guidance loop stalled this long -> safe action
 action = "handback"          # handback | surface | stop
-exit_after_s = 10.0
+exit_after_s = 10.0          # keep re-sending the safe action this long after a trip, then exit
+min_rate_fraction = 0.8      # loop below 80 % of rate_hz ...
+rate_alarm_s = 3.0           # ... for longer than this -> safe action (cycle_rate)
+clock_tolerance = 0.2        # frontseat navigation clock rate off by > 20 % ...
+clock_window_s = 10.0        # ... over this window -> safe action (clock_mismatch)
+
+[gate]                       # navigation plausibility gate: rejected fixes are counted and logged
+max_speed_mps = 4.0          # implied speed over ground since the last accepted fix
+jump_allowance_m = 25.0      # plus a one-off step (GPS correcting dead reckoning at the surface)
+area_margin_m = 1000.0       # fixes farther than the farthest waypoint + this from the origin
 
 [iver]
 remote_helm_major = 5        # OMS depth in feet below version 5, metres from 5

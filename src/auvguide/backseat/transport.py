@@ -6,10 +6,20 @@
 ``poll`` re-opens it every ``reconnect_interval_s`` (wall time). Bytes are split into lines by
 :class:`~auvguide.backseat.nmea.LineSplitter`; a partial line is kept across reads and dropped on
 reconnection (its start was lost).
+
+* A serial device is opened with pyserial's ``exclusive=True`` (an ``flock`` on POSIX): a second
+  process on the same device fails to open it (``DeviceBusy`` from :func:`open_first`).
+* Every failed open is reported as a ``link_open_failed`` event with the OS/pyserial reason.
+* Closing a ``socket://`` port does not sleep (pyserial's ``close`` waits 0.3 s "for quick
+  reconnects"; here the socket is shut down and closed directly), so a lost link never stalls the
+  loop.
+* :func:`check_url` rejects a URL that cannot be valid before anything is opened.
 """
 
 from __future__ import annotations
 
+import os
+import re
 import select
 import time
 from dataclasses import dataclass, field
@@ -17,6 +27,42 @@ from dataclasses import dataclass, field
 import serial
 
 from auvguide.backseat.nmea import Garbage, LineSplitter
+
+
+URL_SCHEMES = ("socket", "loop", "rfc2217", "spy", "alt", "hwgrep")
+"""pyserial URL handlers the backseat accepts (``scheme://...``); anything else is a usage error."""
+
+_HOSTPORT = re.compile(r"^(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):(\d{1,5})([/?].*)?$")
+
+
+def check_url(url: str) -> str | None:
+    """Why ``url`` cannot be a valid ``--port`` (None when it may be): an unknown scheme, a
+    ``socket://``/``rfc2217://`` without ``host:port`` or with a port outside 1..65535, an empty or
+    relative device path. Nothing is opened."""
+    if not isinstance(url, str) or not url.strip():
+        return "is empty"
+    if any(not (0x20 < ord(c) < 0x7F) for c in url):
+        return f"{url!r} contains a space or a non-printable/non-ASCII character"
+    if "://" in url:
+        scheme, rest = url.split("://", 1)
+        if scheme not in URL_SCHEMES:
+            return f"{url!r}: unknown URL scheme {scheme!r} (known: {', '.join(s + '://' for s in URL_SCHEMES)})"
+        if scheme in ("socket", "rfc2217"):
+            m = _HOSTPORT.match(rest)
+            if not m:
+                return f"{url!r} must be {scheme}://HOST:PORT"
+            if not (1 <= int(m.group(2)) <= 65535):
+                return f"{url!r}: port {m.group(2)} outside 1..65535"
+        if scheme in ("spy", "alt") and not rest:
+            return f"{url!r} needs a device after {scheme}://"
+        return None
+    if os.name == "posix" and not url.startswith("/"):
+        return f"{url!r} is neither an absolute device path (/dev/ttyUSB0) nor a URL (socket://HOST:PORT)"
+    return None
+
+
+class DeviceBusy(OSError):
+    """The serial device is held (exclusively) by another process."""
 
 
 @dataclass
@@ -66,12 +112,13 @@ class Link:
         try:
             self._ser = serial.serial_for_url(
                 self.url, baudrate=self.baudrate, bytesize=serial.EIGHTBITS, parity=serial.PARITY_NONE,
-                stopbits=serial.STOPBITS_ONE, timeout=0, write_timeout=self.write_timeout_s,
+                stopbits=serial.STOPBITS_ONE, timeout=0, write_timeout=self.write_timeout_s, exclusive=True,
             )
         except (serial.SerialException, OSError, ValueError) as exc:
             self.stats.open_failures += 1
-            self.stats.last_error = str(exc)
+            self.stats.last_error = str(exc) or type(exc).__name__
             self._next_try = self._clock() + self.reconnect_interval_s
+            self._event("link_open_failed", self.stats.last_error)
             return False
         sock = getattr(self._ser, "_socket", None)  # socket://: no Nagle delay on small sentences
         if sock is not None:
@@ -94,23 +141,36 @@ class Link:
 
     def _lost(self, exc: BaseException) -> None:
         self.stats.disconnects += 1
-        self.stats.last_error = str(exc)
-        self._event("link_lost", str(exc))
-        try:
-            if self._ser is not None:
-                self._ser.close()
-        except Exception:  # noqa: BLE001 - closing a dead port may fail in any way
-            pass
-        self._ser = None
+        self.stats.last_error = str(exc) or type(exc).__name__
+        self._event("link_lost", self.stats.last_error)
+        self._close_port()
         self.splitter.reset()
         self._next_try = self._clock() + self.reconnect_interval_s
 
+    def _close_port(self) -> None:
+        """Close the port without pyserial's 0.3 s sleep of ``socket://``; never raises."""
+        ser, self._ser = self._ser, None
+        if ser is None:
+            return
+        sock = getattr(ser, "_socket", None)
+        try:
+            if sock is not None:
+                import socket
+
+                try:
+                    sock.shutdown(socket.SHUT_RDWR)
+                except OSError:
+                    pass
+                sock.close()
+                ser._socket = None
+                ser.is_open = False
+            else:
+                ser.close()
+        except Exception:  # noqa: BLE001 - closing a dead port may fail in any way
+            pass
+
     def close(self) -> None:
-        if self._ser is not None:
-            try:
-                self._ser.close()
-            finally:
-                self._ser = None
+        self._close_port()
 
     # -- I/O -----------------------------------------------------------------------------------
 
