@@ -80,7 +80,7 @@ def test_socket_reconnects_after_the_peer_drops():
         conn, _ = srv.accept()
         conn.sendall(b"S*00\r\n$OJW,1*00\r\n")  # the old partial line is gone with the old link
         assert _read_until(link, 2) == [b"S*00", b"$OJW,1*00"]
-        kinds = [k for k, _ in link.pop_events()]
+        kinds = [k for k, _, _ in link.pop_events()]
         assert kinds == ["link_open", "link_lost", "link_open"]
         conn.close()
     finally:
@@ -97,3 +97,51 @@ def test_unreachable_port_is_counted_not_raised():
     assert not link.poll() and link.stats.open_failures == 1
     assert not link.poll() and link.stats.open_failures == 1  # next attempt only after the interval
     assert link.read_lines() == []
+
+
+def test_a_lost_socket_link_closes_without_stalling_the_loop():
+    # pyserial's socket:// close sleeps 0.3 s (more than a 5 Hz cycle); the link's own close must not
+    srv = socket.socket()
+    srv.bind(("127.0.0.1", 0))
+    srv.listen(1)
+    link = Link(f"socket://127.0.0.1:{srv.getsockname()[1]}", reconnect_interval_s=0.05)
+    try:
+        worst = 0.0
+        for _ in range(3):
+            assert link.connected or link.open()
+            conn, _ = srv.accept()
+            conn.close()
+            while link.connected:
+                t0 = time.monotonic()
+                link.read_lines()
+                worst = max(worst, time.monotonic() - t0)
+                time.sleep(0.01)
+            t0 = time.monotonic()
+            link.close()
+            worst = max(worst, time.monotonic() - t0)
+        assert link.stats.disconnects == 3
+        assert worst < 0.1, worst
+    finally:
+        link.close()
+        srv.close()
+
+
+def test_a_serial_device_is_opened_exclusively():
+    import os
+    import pty
+
+    master, slave = pty.openpty()
+    path = os.ttyname(slave)
+    a, b = Link(path), Link(path)
+    try:
+        assert a.open()
+        assert not b.open()
+        assert "exclusively lock" in b.stats.last_error
+        assert [k for k, _, _ in b.pop_events()] == ["link_open_failed"]
+        a.close()
+        assert b.open()  # free again once the first closed it
+    finally:
+        a.close()
+        b.close()
+        os.close(slave)
+        os.close(master)

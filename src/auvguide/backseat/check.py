@@ -40,7 +40,7 @@ def link_check(url: str, *, seconds: float = 10.0, expect_hz: float = 5.0, baudr
     try:
         while time.monotonic() < t_end:
             link.poll()
-            for kind, detail in link.pop_events():
+            for kind, detail, _ in link.pop_events():
                 if kind == "link_open_failed" and detail != last_err:
                     _say(f"auvguide backseat check: cannot open {url}: {detail} (retrying every {reconnect_s:g} s)")
                     last_err = detail

@@ -329,8 +329,8 @@ class BackseatDriver:
                        f"different --time-scale on the two sides?", ratio=ratio)
 
     def _link_events(self) -> None:
-        for kind, detail in self.link.pop_events():
-            self.log.event(self._tick, self._tick * self.dt, kind, detail=detail)
+        for kind, detail, t_mono in self.link.pop_events():
+            self.log.event(self._tick, self._tick * self.dt, kind, detail=detail, t_event=t_mono)
             if kind == "link_open_failed":
                 if detail != self._last_error:
                     self.say(f"auvguide backseat: cannot open {self.link.url}: {detail} (retrying every "
@@ -525,7 +525,7 @@ class BackseatDriver:
         self.log.event(0, 0.0, "start", law=self.source.name, mode=self.mode, dry_run=self.dry_run,
                        lockstep=self.lockstep, time_scale=self.time_scale, url=self.link.url)
         self._t0_ns = time.monotonic_ns()
-        self.link.open()
+        self.link.poll()  # opens now, unless a first attempt just failed (then at its retry time)
         pacer = RealTimePacer(self.dt, self.time_scale)
         monitor = None
         if not self.lockstep:

@@ -190,7 +190,7 @@ class FrontseatSim:
         from auvguide.vehicles.remus100 import Remus100Params
 
         self.cfg = cfg
-        self.frame = LocalFrame(*cfg.origin)
+        self.frame = LocalFrame(*cfg.origin, projection="ltp")
         self.P = Remus100Params().to_kernel()
         self.x = np.zeros(12)
         self.x[11] = cfg.psi0
@@ -460,9 +460,10 @@ class FrontseatSim:
             self._csv.flush()
 
     # -- server ---------------------------------------------------------------------------------
-    def serve(self, host: str, port: int, *, ready=None) -> dict:
-        """Listen on TCP ``host:port`` and run. ``ready(port)`` is called once listening (port 0 = any)."""
-        p = _TcpPort(host, port)
+    def serve(self, host: str, port: int, *, ready=None, lsock: socket.socket | None = None) -> dict:
+        """Listen on TCP ``host:port`` (or on the listening socket ``lsock``) and run. ``ready(port)``
+        is called once listening (port 0 = any)."""
+        p = _TcpPort(host, port, lsock)
         return self._serve(p, (lambda: ready(p.port)) if ready else None)
 
     def serve_pty(self, *, ready=None, link: str | Path | None = None) -> dict:
@@ -587,11 +588,16 @@ class FrontseatSim:
 
 
 def _listen(host: str, port: int) -> socket.socket:
-    s = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-    s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-    s.bind((host, port))
-    s.listen(1)
-    s.setblocking(False)
+    """A non-blocking listening TCP socket (IPv6 when ``host`` holds a ':'); raises OSError."""
+    s = socket.socket(socket.AF_INET6 if ":" in host else socket.AF_INET, socket.SOCK_STREAM)
+    try:
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        s.bind((host, port))
+        s.listen(1)
+        s.setblocking(False)
+    except BaseException:
+        s.close()
+        raise
     return s
 
 
@@ -601,9 +607,9 @@ class _TcpPort:
 
     kind = "tcp"
 
-    def __init__(self, host: str, port: int):
+    def __init__(self, host: str, port: int, lsock: socket.socket | None = None):
         self.host = host
-        self.lsock: socket.socket | None = _listen(host, port)
+        self.lsock: socket.socket | None = lsock if lsock is not None else _listen(host, port)
         self.port = self.lsock.getsockname()[1]
         self.name = f"{host}:{self.port}"
         self.client: socket.socket | None = None

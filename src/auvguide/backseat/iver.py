@@ -86,6 +86,8 @@ def _parse_field(f: Field, text: str) -> Any:
     if f.kind == "f":
         if not _FLOAT_RE.match(text):
             raise _FieldError("malformed", f"{f.name}={text!r} is not a number")
+        if len(text) > 40:
+            raise _FieldError("absurd", f"{f.name} has {len(text)} characters")
         v = float(text)
         if not math.isfinite(v) or not (f.lo <= v <= f.hi):
             raise _FieldError("absurd", f"{f.name}={text} outside [{f.lo}, {f.hi}]")
@@ -93,6 +95,8 @@ def _parse_field(f: Field, text: str) -> Any:
     if f.kind == "i":
         if not _INT_RE.match(text):
             raise _FieldError("malformed", f"{f.name}={text!r} is not an integer")
+        if len(text) > 19:  # no field needs more; int() of > 4300 digits would even raise
+            raise _FieldError("absurd", f"{f.name} has {len(text)} digits")
         v = int(text)
         if not (f.lo <= v <= f.hi):
             raise _FieldError("absurd", f"{f.name}={text} outside [{f.lo}, {f.hi}]")
@@ -525,7 +529,8 @@ _COMPASS_START = re.compile(r"^C[-+0-9.]")
 
 def parse(line: bytes | str, *, require_checksum: bool = True) -> AnyMessage | Garbage:
     """One line -> a typed message, or :class:`Garbage` with the reason. Never raises."""
-    raw = line if isinstance(line, (bytes, bytearray)) else str(line).encode("latin-1", "replace")
+    # a str is encoded as UTF-8: a character beyond ASCII is a non-ASCII byte and rejected, never '?'
+    raw = bytes(line) if isinstance(line, (bytes, bytearray)) else str(line).encode("utf-8", "surrogateescape")
     try:
         body = unframe(raw, require_checksum=require_checksum)
         if isinstance(body, Garbage):
@@ -574,6 +579,8 @@ class IverConfig:
             1 <= self.remote_helm_major <= 99
         ):
             raise ConfigError("remote_helm_major", f"must be an integer 1..99, got {self.remote_helm_major!r}")
+        if not isinstance(self.require_checksum, bool):
+            raise ConfigError("require_checksum", f"must be true or false, got {self.require_checksum!r}")
         for name in ("osi_depth_unit", "compass_depth_unit"):
             if getattr(self, name) not in _DEPTH_UNITS:
                 raise ConfigError(name, f"must be 'ft' or 'm', got {getattr(self, name)!r}")

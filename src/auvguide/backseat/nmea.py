@@ -65,7 +65,8 @@ def unframe(line: bytes | str, *, require_checksum: bool = True) -> str | Garbag
     Accepts ``$body*HH`` with upper- or lower-case hex. With ``require_checksum=False`` a line
     without ``*HH`` is accepted as well (a wrong checksum is still rejected).
     """
-    raw = line.encode("latin-1", "replace") if isinstance(line, str) else bytes(line)
+    # a str is encoded as UTF-8, so any character beyond ASCII stays a non-ASCII byte (rejected)
+    raw = line.encode("utf-8", "surrogateescape") if isinstance(line, str) else bytes(line)
     data = raw.rstrip(b"\r\n")
     if not _printable_ascii(data):
         return Garbage("non_ascii", "byte outside printable ASCII", raw)
@@ -76,6 +77,8 @@ def unframe(line: bytes | str, *, require_checksum: bool = True) -> str | Garbag
     if star < 0:
         if require_checksum:
             return Garbage("truncated", "no '*HH' checksum", raw)
+        if "$" in text[1:]:  # two sentences merged by a lost CR LF: their fields would be shifted
+            return Garbage("truncated", "a second sentence start inside the line", raw)
         return text[1:]
     body, hh = text[1:star], text[star + 1 :]
     if len(hh) != 2 or any(c not in "0123456789abcdefABCDEF" for c in hh):

@@ -99,9 +99,10 @@ class Link:
         return self._ser is not None
 
     def _event(self, kind: str, detail: str) -> None:
-        self.stats.events.append((kind, detail))
+        self.stats.events.append((kind, detail, time.monotonic()))
 
     def pop_events(self) -> list:
+        """``(kind, detail, t_mono)`` of each link event since the last call (``t_mono``: when it happened)."""
         ev, self.stats.events = self.stats.events, []
         return ev
 

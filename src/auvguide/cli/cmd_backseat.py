@@ -207,7 +207,7 @@ def _run(args, got: list, holder: dict) -> int:
             shutil.rmtree(log_dir, ignore_errors=True)
         raise ConfigError("--log", f"cannot write in {log_dir}: {exc.strerror or exc}") from None
     link = Link(args.port, baudrate=args.baud, reconnect_interval_s=args.reconnect_s)
-    if not link.open() and "exclusively lock" in link.stats.last_error:
+    if "://" not in args.port and not link.open() and "exclusively lock" in link.stats.last_error:
         log.close()
         if created:
             shutil.rmtree(log_dir, ignore_errors=True)

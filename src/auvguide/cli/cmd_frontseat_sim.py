@@ -17,6 +17,8 @@ from __future__ import annotations
 import math
 import os
 import signal
+import socket
+import sys
 
 
 def register(sub) -> None:
@@ -58,8 +60,16 @@ def run(args) -> int:
         if args.pty_link:
             raise ConfigError("--pty-link", "needs --pty")
         host, _, port_s = args.listen.rpartition(":")
+        if host.startswith("[") and host.endswith("]"):
+            host = host[1:-1]
         if not host or not port_s.isdigit():
-            raise ConfigError("--listen", f"must be HOST:PORT, got {args.listen!r}")
+            raise ConfigError("--listen", f"must be HOST:PORT or [IPv6]:PORT, got {args.listen!r}")
+        if not 0 <= int(port_s) <= 65535:
+            raise ConfigError("--listen", f"port {port_s} outside 0..65535")
+        try:
+            socket.getaddrinfo(host, int(port_s), type=socket.SOCK_STREAM)
+        except (socket.gaierror, UnicodeError) as exc:
+            raise ConfigError("--listen", f"host {host!r}: {exc}") from None
     try:
         lat0, lon0 = (float(v) for v in args.origin.split(","))
     except ValueError:
@@ -74,6 +84,15 @@ def run(args) -> int:
         iver=IverConfig(remote_helm_major=args.remote_helm_major), faults=FaultSpec.parse(args.faults),
         duration_s=args.duration,
     )
+    lsock = None
+    if not args.pty:
+        from auvguide.backseat.frontseat import _listen
+
+        try:
+            lsock = _listen(host, int(port_s))
+        except OSError as exc:
+            print(f"auvguide frontseat-sim: cannot listen on {args.listen}: {exc.strerror or exc}", file=sys.stderr)
+            return 1
     sim = FrontseatSim(cfg, log_dir=args.log)
 
     def _term(signum, frame):  # SIGTERM ends the run like Ctrl-C (logs closed)
@@ -89,7 +108,7 @@ def run(args) -> int:
             os.replace(tmp, args.port_file)
 
     def ready(port: int) -> None:
-        print(f"frontseat-sim: listening on {host}:{port}", flush=True)
+        print(f"frontseat-sim: listening on {f'[{host}]' if ':' in host else host}:{port}", flush=True)
         _port_file(str(port))
 
     def ready_pty(path: str) -> None:
@@ -100,6 +119,6 @@ def run(args) -> int:
     if args.pty:
         counts = sim.serve_pty(ready=ready_pty, link=args.pty_link)
     else:
-        counts = sim.serve(host, int(port_s), ready=ready)
+        counts = sim.serve(host, int(port_s), ready=ready, lsock=lsock)
     print(f"frontseat-sim: t = {sim.t:.1f} s, " + ", ".join(f"{k} {v}" for k, v in counts.items()), flush=True)
     return 0
