@@ -30,7 +30,8 @@ checksum), dead-reckoning drift (m/s while submerged, direction ``dr_dir_deg``) 
 first GPS fix at the surface, a GPS position jump (m, random direction, decaying over
 ``gps_settle_s``) at each surfacing, a cut link (the client socket is closed and the port refuses
 connections from ``cut_at`` for ``cut_for`` s of simulated time; on a pseudo-terminal: a dead line,
-nothing sent, input discarded), and an input stall (from ``stall_at`` for ``stall_for`` s, default
+nothing sent, input discarded), one impossible fix (``bad_fix_at``: the ``$OSI`` at that time
+is ``bad_fix_m`` ahead along the heading; ``zero_fix_at``: lat = lon = 0), and an input stall (from ``stall_at`` for ``stall_for`` s, default
 for good, the frontseat stops reading its input, as a hung UVC serial task or a line held by
 RTS/CTS flow control: the backseat's commands are not obeyed, and on a serial device its writes
 block once the kernel's few-kB buffer is full; over TCP the socket buffers absorb megabytes).
@@ -68,6 +69,7 @@ from auvguide.core.errors import ConfigError
 _FAULT_KEYS = {
     "latency": 0.0, "drop": 0.0, "corrupt": 0.0, "gps_jump": 0.0, "gps_settle_s": 10.0, "dr_drift": 0.0,
     "dr_dir_deg": 45.0, "cut_at": -1.0, "cut_for": 0.0, "stall_at": -1.0, "stall_for": math.inf, "seed": 0,
+    "bad_fix_at": -1.0, "bad_fix_m": 150.0, "zero_fix_at": -1.0,
 }
 
 
@@ -87,6 +89,9 @@ class FaultSpec:
     stall_at: float = -1.0
     stall_for: float = math.inf
     seed: int = 0
+    bad_fix_at: float = -1.0
+    bad_fix_m: float = 150.0
+    zero_fix_at: float = -1.0
 
     def __post_init__(self):
         for f in ("drop", "corrupt"):
@@ -100,7 +105,9 @@ class FaultSpec:
             raise ConfigError("faults.gps_settle_s", "must be > 0")
         if not (self.stall_for >= 0.0):  # inf (the default) = for good
             raise ConfigError("faults.stall_for", f"must be >= 0 (s, inf = for good), got {self.stall_for!r}")
-        for f in ("cut_at", "stall_at"):
+        if not (math.isfinite(self.bad_fix_m) and self.bad_fix_m >= 0.0):
+            raise ConfigError("faults.bad_fix_m", f"must be finite and >= 0, got {self.bad_fix_m!r}")
+        for f in ("cut_at", "stall_at", "bad_fix_at", "zero_fix_at"):
             if math.isnan(getattr(self, f)) or math.isinf(getattr(self, f)):
                 raise ConfigError(f"faults.{f}", f"must be finite (s; < 0 = never), got {getattr(self, f)!r}")
 
@@ -238,7 +245,8 @@ class FrontseatSim:
 
     def event(self, kind: str, **kw) -> None:
         if self._ev:
-            self._ev.write(json.dumps({"t": self.t, "step": self.step_n, "event": kind, **kw}) + "\n")
+            self._ev.write(json.dumps({"t": self.t, "step": self.step_n, "t_mono": time.monotonic(), "event": kind,
+                                       **kw}) + "\n")
             self._ev.flush()
 
     # -- commands -------------------------------------------------------------------------------
@@ -379,6 +387,15 @@ class FrontseatSim:
         if n % c.osi_every == 0:
             xn, ye = self.reported_ne()
             lat, lon = self.frame.to_geodetic(xn, ye)
+            f = c.faults
+            if f.bad_fix_at >= 0 and n == int(round(f.bad_fix_at / c.h)) // c.osi_every * c.osi_every:
+                # one impossible fix, bad_fix_m ahead along the heading (valid checksum)
+                xb, yb = xn + f.bad_fix_m * math.cos(x[11]), ye + f.bad_fix_m * math.sin(x[11])
+                lat, lon = self.frame.to_geodetic(xb, yb)
+                self.event("bad_fix", x=xb, y=yb, true_x=float(x[6]), true_y=float(x[7]))
+            if f.zero_fix_at >= 0 and n == int(round(f.zero_fix_at / c.h)) // c.osi_every * c.osi_every:
+                lat = lon = 0.0
+                self.event("zero_fix")
             U = math.sqrt(x[0] ** 2 + x[1] ** 2 + x[2] ** 2)
             fins = (128 + round(127 * self.delta_r / c.omp.fin_max),) * 2 + (128 + round(127 * self.delta_s / c.omp.fin_max),) * 2
             fins = tuple(int(min(255, max(0, b))) for b in fins) + (int(min(255, max(0, 128 + round(self.n_rpm / 12.0)))),)
