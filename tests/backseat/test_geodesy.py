@@ -55,3 +55,31 @@ def test_bad_origin_names_the_field():
         LocalFrame(95.0, 0.0)
     with pytest.raises(ConfigError, match="geodesy"):
         LocalFrame(40.0, 0.0, projection="utm")
+
+
+def test_ltp_matches_pymap3d_to_a_millimetre():
+    pymap3d = pytest.importorskip("pymap3d")  # a test dependency only: the vehicle install does without
+    import numpy as np
+
+    rng = np.random.default_rng(7)
+    for lat0, lon0 in ((40.4237, -86.9212), (-33.9, 151.2), (69.6, 18.9), (0.1, -179.9)):
+        fr = LocalFrame(lat0, lon0, projection="ltp")
+        for _ in range(50):
+            d, az = rng.uniform(0, 10_000), rng.uniform(0, 2 * math.pi)
+            lat, lon = pymap3d.ned2geodetic(d * math.cos(az), d * math.sin(az), 0.0, lat0, lon0, 0.0)[:2]
+            n_ref, e_ref, _ = pymap3d.geodetic2ned(lat, lon, 0.0, lat0, lon0, 0.0)
+            n, e = fr.to_ne(lat, lon)
+            assert math.hypot(n - n_ref, e - e_ref) < 1e-3
+            lat2, lon2 = fr.to_geodetic(n_ref, e_ref)
+            assert math.hypot(*fr.to_ne(lat2, lon2)) == pytest.approx(math.hypot(n_ref, e_ref), abs=1e-3)
+
+
+def test_the_backseat_mission_uses_the_exact_plane_by_default():
+    import tomllib
+
+    from auvguide.backseat.mission import example_config, mission_from_dict
+
+    doc = tomllib.loads(example_config())
+    assert mission_from_dict(doc).frame.projection == "ltp"
+    del doc["mission"]["geodesy"]
+    assert mission_from_dict(doc).frame.projection == "ltp"

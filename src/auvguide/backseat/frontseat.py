@@ -6,7 +6,7 @@ the frontseat's own autopilots from :mod:`auvguide.control` (heading PID and pit
 paper's form, speed PI). The surface is a constraint ``z >= 0``.
 
 Command handling (UVC behaviour as far as public sources show it; the expiry behaviour is this
-simulator's choice, ``shared/docs/iver-remote-helm.md`` 1.4):
+simulator's choice; docs/backseat.md, "The protocol"):
 
 * ``$OMS``: heading, depth, max pitch, speed for ``timeout`` s. The depth loop turns the depth error
   into a pitch reference ``theta_ref = sat(atan((z - z_cmd) / L), max_pitch)`` (``L`` =

@@ -13,8 +13,7 @@ Two layers, so that units are never guessed:
 
 :func:`parse` never raises: it returns a message or a :class:`~auvguide.backseat.nmea.Garbage`
 naming the reason (bad checksum, truncated, unknown id, non-ASCII, malformed field, absurd value).
-Field lists and sources: ``shared/docs/iver-remote-helm.md`` sections 1.2 and 1.3 and
-``docs/backseat.md``.
+Field lists and their sources (open-source Iver drivers): ``docs/backseat.md``, "The protocol".
 """
 
 from __future__ import annotations

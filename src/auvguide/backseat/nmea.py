@@ -1,8 +1,8 @@
 """NMEA-style framing shared by every Iver sentence (sans-IO: no file, socket or clock here).
 
 A sentence is ``$<body>*HH<CR><LF>`` where ``HH`` is the XOR of every byte strictly between ``$``
-and ``*``, written as two upper-case hex digits, zero padded (``shared/docs/iver-remote-helm.md``
-section 1.1; the unattributed ``uvc.py`` client gets the padding wrong with ``hex(x)[2:]``).
+and ``*``, written as two upper-case hex digits, zero padded (as Goby3's ``nmea_sentence.cpp`` writes it; a client that builds it with
+``hex(x)[2:]`` drops the leading zero below 0x10). See docs/backseat.md, "The protocol".
 
 Nothing in this module raises on bad input: :func:`unframe` returns a :class:`Garbage` value that
 names the reason, and :class:`LineSplitter` bounds the length of a line it buffers.
