@@ -43,10 +43,11 @@ class Frontseat:
 
     def __init__(self, tmp: Path, *extra: str, pty: bool = False):
         self.dir = tmp
-        self.port_file = tmp / "port"
-        self.log = tmp / "fs"
+        self.port_file = tmp / f"port{id(self)}"
+        self.log = tmp / f"fs{id(self)}"
         self.pty = pty
-        self.out = open(tmp / "fs.out", "w")
+        self.out_path = tmp / f"fs{id(self)}.out"
+        self.out = open(self.out_path, "w")
         where = ["--pty"] if pty else ["--listen", "127.0.0.1:0"]
         self.proc = subprocess.Popen(
             PY + ["frontseat-sim", *where, "--port-file", str(self.port_file), "--log", str(self.log), *extra],
@@ -56,7 +57,7 @@ class Frontseat:
             if self.port_file.exists():
                 break
             if self.proc.poll() is not None:
-                raise RuntimeError((tmp / "fs.out").read_text())
+                raise RuntimeError(self.out_path.read_text())
             time.sleep(0.1)
         text = self.port_file.read_text().strip()
         self.device = text if pty else None
@@ -79,7 +80,7 @@ class Frontseat:
                 self.proc.kill()
                 self.proc.wait()
         self.out.close()
-        return (self.dir / "fs.out").read_text()
+        return self.out_path.read_text()
 
 
 @pytest.fixture

@@ -19,7 +19,7 @@ def test_field_mission_over_a_pseudo_terminal(tmp_path, frontseat):
     link = tmp_path / "ttyIVER"
     fs = frontseat("--lockstep", "--time-scale", "20", "--current", "0.1", "--pty-link", str(link), pty=True)
     assert fs.device.startswith("/dev/") and os.path.realpath(link) == fs.device
-    assert (tmp_path / "fs.out").read_text().startswith(f"frontseat-sim: serial device {fs.device}")
+    assert fs.out_path.read_text().startswith(f"frontseat-sim: serial device {fs.device}")
     mission = write_mission(tmp_path / "m.toml", law="afxtlos", mode="oms")
     # the backseat opens the link as it would /dev/ttyUSB0 (pyserial's serial port, 19200 8N1)
     res = run_backseat(str(link), mission, tmp_path / "bs", "--lockstep", "--time-scale", "20")
