@@ -101,7 +101,8 @@ def rows(log: Path) -> int:
 def row_nav_timeout(d: Path):
     scale = 5.0
     fs = Frontseat(d, "--time-scale", str(scale), "--faults", "cut_at=60,cut_for=6")
-    backseat(fs.url, mission(d / "m.toml", action='"stop"', exit_after_s="12.0"), d / "bs", "--time-scale",
+    backseat(fs.url, mission(d / "m.toml", action='"stop"', exit_after_s="12.0", clock_window_s="1000.0",
+                             loop_timeout_s="10.0", rate_alarm_s="60.0"), d / "bs", "--time-scale",
              str(scale), "--reconnect-s", "0.1")
     fs.stop()
     trip = first(events(d / "bs"), "watchdog")
@@ -133,8 +134,8 @@ def row_cycle_rate(d: Path):
 
 def row_clock(d: Path):
     fs = Frontseat(d)
-    backseat(fs.url, mission(d / "m.toml", action='"stop"', nav_timeout_s="5.0", exit_after_s="2.0"), d / "bs",
-             "--time-scale", "10")
+    backseat(fs.url, mission(d / "m.toml", action='"stop"', nav_timeout_s="5.0", exit_after_s="2.0",
+                             loop_timeout_s="10.0", rate_alarm_s="60.0"), d / "bs", "--time-scale", "10")
     fs.stop()
     ev = events(d / "bs")
     trip = first(ev, "watchdog")
@@ -142,8 +143,8 @@ def row_clock(d: Path):
     gps0 = next(float(r[0]) for r in raw if r[2] == "<" and r[3].startswith("$GPRMC"))
     det = (trip["t_wall"] - gps0) * 10.0
     arrive = first(fs.events(), "omstop")["t_mono"] - trip["t_mono"]
-    return ("clock_mismatch (frontseat 1x, backseat 10x)", trip["reason"], 10.0, det,
-            10.0 + 1.0 / trip["ratio"] + DT, f"ratio {trip['ratio']:.3f}; stop obeyed {arrive:.3f} s after the trip")
+    return ("clock_mismatch (frontseat 1x, backseat 10x)", trip["reason"], 20.0, det,
+            20.0 + 1.0 / trip["ratio"] + DT, f"ratio {trip['ratio']:.3f}; stop obeyed {arrive:.3f} s after the trip")
 
 
 def row_log(d: Path):

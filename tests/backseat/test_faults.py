@@ -57,13 +57,16 @@ def _one(events, kind):
 
 @pytest.mark.slow
 def test_stop_decided_while_the_link_is_down_reaches_the_frontseat_when_it_returns(tmp_path, frontseat):
-    # Free-running on the monotonic clock at 5x on both sides (no lockstep). The link is cut at
+    # Free-running on the monotonic clock at 5x on both sides (no lockstep). The other limits are
+    # widened so that only the navigation age can trip (they have their own tests). The link is cut at
     # t = 60 s for 6 s: the position ages, the watchdog trips nav_timeout while the link is down,
     # decides 'stop', and must keep sending it so that it reaches the frontseat once the link is back.
     scale = 5.0
     fs = frontseat("--time-scale", str(scale), "--faults", "cut_at=60,cut_for=6")
+    # (the clock check is the subject of its own test; a simulator that lags under load and then
+    # catches up must not trip it here: its window is made longer than the run)
     mission = write_mission(tmp_path / "m.toml", law="afxtlos", mode="oms", action='"stop"', nav_timeout_s="2.0",
-                            exit_after_s="12.0")
+                            exit_after_s="12.0", clock_window_s="1000.0", loop_timeout_s="10.0", rate_alarm_s="60.0")
     log = tmp_path / "bs"
     res = run_backseat(fs.url, mission, log, "--time-scale", str(scale), "--reconnect-s", "0.1", "--quiet",
                        timeout=180)
@@ -139,8 +142,10 @@ def test_a_backseat_at_another_time_scale_trips_clock_mismatch(tmp_path, frontse
     # The frontseat runs at 1x, the backseat at --time-scale 10: the frontseat's navigation clock
     # ($GPRMC UTC) advances 0.1 s per backseat second.
     fs = frontseat()
+    # (a 10x loop runs at 50 Hz of wall time: the loop and rate limits are widened so that a loaded
+    # machine does not trip them first; they have their own tests)
     mission = write_mission(tmp_path / "m.toml", law="afxtlos", mode="oms", action='"stop"', nav_timeout_s="5.0",
-                            exit_after_s="2.0")
+                            exit_after_s="2.0", loop_timeout_s="10.0", rate_alarm_s="60.0")
     log = tmp_path / "bs"
     res = run_backseat(fs.url, mission, log, "--time-scale", "10", "--quiet", timeout=120)
     assert res.returncode == 1, res.stdout + res.stderr
@@ -149,9 +154,10 @@ def test_a_backseat_at_another_time_scale_trips_clock_mismatch(tmp_path, frontse
     trip = _one(run.events, "watchdog")
     assert trip["reason"] == "clock_mismatch" and 0.05 < trip["ratio"] < 0.15
     gps = [r for r in raw_lines(log) if r[2] == "<" and r[3].startswith("$GPRMC")]
-    # within the 10 s window plus one GPS period (1 s of frontseat time = 1 / ratio backseat s) and a cycle
+    # within two 10 s windows plus one GPS period (1 s of frontseat time = 1 / ratio backseat s) and a
+    # cycle (+ 1 s of backseat time = 0.1 s of wall time for the processes' scheduling)
     waited = (trip["t_wall"] - float(gps[0][0])) * 10.0
-    assert waited <= 10.0 + 1.0 / trip["ratio"] + DT + 1.0, waited
+    assert 2 * 10.0 <= waited <= 2 * 10.0 + 1.0 / trip["ratio"] + DT + 1.0, waited
     stop = _one(fs.events(), "omstop")
     assert 0.0 < stop["t_mono"] - trip["t_mono"] <= 0.3
 
@@ -219,7 +225,7 @@ def test_impossible_fixes_are_rejected_counted_and_logged(tmp_path, frontseat):
 @pytest.mark.slow
 def test_a_second_backseat_on_the_same_device_is_refused(tmp_path, frontseat):
     fs = frontseat("--time-scale", "5", pty=True)
-    mission = write_mission(tmp_path / "m.toml", law="afxtlos", mode="oms")
+    mission = write_mission(tmp_path / "m.toml", law="afxtlos", mode="oms", clock_window_s="1000.0", loop_timeout_s="10.0", rate_alarm_s="60.0")
     first = _popen_backseat(fs.url, mission, tmp_path / "bs1", "--time-scale", "5", "--quiet")
     try:
         _wait_for(lambda: _rows(tmp_path / "bs1") > 10, "10 cycles", first)

@@ -196,6 +196,7 @@ class BackseatDriver:
         self.nav = NavState(mission.iver)
         self.gate = NavGate(GateParams(mission.gate.max_speed, mission.gate.jump_allowance, mission.area_radius))
         self.clock_check = ClockCheck(mission.watchdog.clock_window_s)
+        self._clock_off: list[float] = []
         self._t0_ns = time.monotonic_ns()
         self._starts: list[float] = []
         self._slow_since: float | None = None
@@ -322,11 +323,22 @@ class BackseatDriver:
         if fs is None or self.watch.tripped or self.lockstep:  # lockstep: one clock by construction
             return
         ratio = self.clock_check.sample(fs, t)
-        if ratio is not None and abs(ratio - 1.0) > self.m.watchdog.clock_tolerance:
+        if ratio is None:
+            return
+        # a verdict needs two consecutive windows off on the same side: a frontseat that lagged
+        # (a loaded machine, a slow start) and then catches up is off in one window only
+        tol = self.m.watchdog.clock_tolerance
+        off = self._clock_off
+        if abs(ratio - 1.0) > tol and (not off or (off[-1] > 1.0) == (ratio > 1.0)):
+            off.append(ratio)
+        else:
+            off[:] = [ratio] if abs(ratio - 1.0) > tol else []
+        if len(off) >= 2:
+            r = sum(off[-2:]) / 2
             self._trip("clock_mismatch",
-                       f"the frontseat's navigation clock runs at {ratio:.2f} x the backseat's (over "
-                       f"{self.m.watchdog.clock_window_s:g} s; tolerance {self.m.watchdog.clock_tolerance:g}): "
-                       f"different --time-scale on the two sides?", ratio=ratio)
+                       f"the frontseat's navigation clock runs at {r:.2f} x the backseat's (two windows of "
+                       f"{self.m.watchdog.clock_window_s:g} s; tolerance {tol:g}): different --time-scale on the "
+                       f"two sides?", ratio=r)
 
     def _link_events(self) -> None:
         for kind, detail, t_mono in self.link.pop_events():

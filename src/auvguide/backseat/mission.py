@@ -104,8 +104,8 @@ class WatchdogConfig:
     trip, then exit. ``min_rate_fraction``, ``rate_alarm_s``: the loop running below this fraction
     of ``rate_hz`` for longer than ``rate_alarm_s`` trips ``cycle_rate``. ``clock_tolerance``,
     ``clock_window_s``: the frontseat's navigation clock (``$GPRMC`` UTC) advancing at a rate that
-    differs from the backseat's by more than this fraction over ``clock_window_s`` trips
-    ``clock_mismatch`` (e.g. the two run at different ``--time-scale``).
+    differs from the backseat's by more than this fraction in two consecutive windows of
+    ``clock_window_s`` trips ``clock_mismatch`` (e.g. the two run at different ``--time-scale``).
     All times are s on the backseat's monotonic clock (times the time scale).
     """
 
@@ -572,7 +572,7 @@ exit_after_s = 10.0          # keep re-sending the safe action this long after a
 min_rate_fraction = 0.8      # loop below 80 % of rate_hz ...
 rate_alarm_s = 3.0           # ... for longer than this -> safe action (cycle_rate)
 clock_tolerance = 0.2        # frontseat navigation clock rate off by > 20 % ...
-clock_window_s = 10.0        # ... over this window -> safe action (clock_mismatch)
+clock_window_s = 10.0        # ... in two consecutive windows of this -> safe action (clock_mismatch)
 
 [gate]                       # navigation plausibility gate: rejected fixes are counted and logged
 max_speed_mps = 4.0          # implied speed over ground since the last accepted fix
