@@ -66,7 +66,7 @@ def test_stop_decided_while_the_link_is_down_reaches_the_frontseat_when_it_retur
     # (the clock check is the subject of its own test; a simulator that lags under load and then
     # catches up must not trip it here: its window is made longer than the run)
     mission = write_mission(tmp_path / "m.toml", law="afxtlos", mode="oms", action='"stop"', nav_timeout_s="2.0",
-                            exit_after_s="12.0", clock_window_s="1000.0", loop_timeout_s="10.0", rate_alarm_s="60.0")
+                            exit_after_s="12.0", clock_window_s="1000.0", loop_timeout_s="10.0", rate_alarm_s="60.0", startup_timeout_s="300.0")
     log = tmp_path / "bs"
     res = run_backseat(fs.url, mission, log, "--time-scale", str(scale), "--reconnect-s", "0.1", "--quiet",
                        timeout=180)
@@ -145,7 +145,7 @@ def test_a_backseat_at_another_time_scale_trips_clock_mismatch(tmp_path, frontse
     # (a 10x loop runs at 50 Hz of wall time: the loop and rate limits are widened so that a loaded
     # machine does not trip them first; they have their own tests)
     mission = write_mission(tmp_path / "m.toml", law="afxtlos", mode="oms", action='"stop"', nav_timeout_s="5.0",
-                            exit_after_s="2.0", loop_timeout_s="10.0", rate_alarm_s="60.0")
+                            exit_after_s="2.0", loop_timeout_s="10.0", rate_alarm_s="60.0", startup_timeout_s="300.0")
     log = tmp_path / "bs"
     res = run_backseat(fs.url, mission, log, "--time-scale", "10", "--quiet", timeout=120)
     assert res.returncode == 1, res.stdout + res.stderr
@@ -225,7 +225,7 @@ def test_impossible_fixes_are_rejected_counted_and_logged(tmp_path, frontseat):
 @pytest.mark.slow
 def test_a_second_backseat_on_the_same_device_is_refused(tmp_path, frontseat):
     fs = frontseat("--time-scale", "5", pty=True)
-    mission = write_mission(tmp_path / "m.toml", law="afxtlos", mode="oms", clock_window_s="1000.0", loop_timeout_s="10.0", rate_alarm_s="60.0")
+    mission = write_mission(tmp_path / "m.toml", law="afxtlos", mode="oms", clock_window_s="1000.0", loop_timeout_s="10.0", rate_alarm_s="60.0", startup_timeout_s="300.0")
     first = _popen_backseat(fs.url, mission, tmp_path / "bs1", "--time-scale", "5", "--quiet")
     try:
         _wait_for(lambda: _rows(tmp_path / "bs1") > 10, "10 cycles", first)

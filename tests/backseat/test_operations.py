@@ -17,7 +17,7 @@ STATUS = re.compile(r"^backseat: t +(\d+\.\d) s +(\w+) +leg (\S+) +y_e (\S+) m +
 @pytest.mark.slow
 def test_status_line_every_few_seconds_and_quiet(tmp_path, frontseat):
     fs = frontseat("--time-scale", "10")
-    mission = write_mission(tmp_path / "m.toml", max_duration_s="60.0", clock_window_s="1000.0", loop_timeout_s="10.0", rate_alarm_s="60.0")
+    mission = write_mission(tmp_path / "m.toml", max_duration_s="60.0", clock_window_s="1000.0", loop_timeout_s="10.0", rate_alarm_s="60.0", startup_timeout_s="300.0")
     res = run_backseat(fs.url, mission, tmp_path / "bs", "--time-scale", "10", "--status-every", "1", timeout=120)
     assert res.returncode == 1 and "mission time limit 60.0 s" in res.stderr  # 60 s at 10x: 6 s of wall time
     st = [STATUS.match(l) for l in res.stderr.splitlines() if l.startswith("backseat: t")]
