@@ -5,8 +5,8 @@ Each row starts ``auvguide frontseat-sim`` and ``auvguide backseat`` as separate
 the monotonic clock both processes stamp on their events (``t_mono``; CLOCK_MONOTONIC is shared by
 every process of the machine) or, in lockstep rows, from the simulated clock. Printed per row: the
 limit, the measured detection time (from the fault to the watchdog trip), the bound it must meet
-(limit + one cycle, plus the rate window for ``cycle_rate`` and one GPS period for
-``clock_mismatch``), and the time until the safe action was seen by the frontseat.
+(limit + one cycle, plus the rate window for ``cycle_rate``; two windows of ``clock_window_s``
+plus a GPS period each for ``clock_mismatch``), and the time until the safe action was seen by the frontseat.
 
     python3 benchmarks/bench_faults.py [--only nav_timeout,cycle_rate,...]
 
@@ -144,7 +144,7 @@ def row_clock(d: Path):
     det = (trip["t_wall"] - gps0) * 10.0
     arrive = first(fs.events(), "omstop")["t_mono"] - trip["t_mono"]
     return ("clock_mismatch (frontseat 1x, backseat 10x)", trip["reason"], 20.0, det,
-            20.0 + 1.0 / trip["ratio"] + DT, f"ratio {trip['ratio']:.3f}; stop obeyed {arrive:.3f} s after the trip")
+            2 * (10.0 + 1.0 / trip["ratio"]) + DT, f"ratio {trip['ratio']:.3f}; stop obeyed {arrive:.3f} s after the trip")
 
 
 def row_log(d: Path):
@@ -178,13 +178,15 @@ def row_guidance(d: Path):
 def row_stall(d: Path):
     fs = Frontseat(d, "--lockstep", "--time-scale", "20", "--faults", "stall_at=10", pty=True)
     backseat(fs.url, mission(d / "m.toml", loop_timeout_s="4.0", nav_timeout_s="20.0", exit_after_s="2.0",
-                             clock_window_s="1000.0"), d / "bs", "--time-scale", "20", "--reconnect-s", "0.2")
+                             clock_window_s="1000.0", startup_timeout_s="600.0"), d / "bs", "--time-scale", "20",
+             "--reconnect-s", "0.2")
+    time.sleep(1.5)  # the frontseat's last command expires 5 s (simulated) after it stopped reading
     fs.stop()
     trip = first(events(d / "bs"), "watchdog")
     fe = fs.events()
     exp = [e for e in fe if e["event"] == "command_expired"]
     act = f"handback: the frontseat's command expired {exp[0]['t_mono'] - trip['t_mono']:.2f} s (wall) after the trip" \
-        if exp else "handback: no expiry seen"
+        if exp else "handback: no command expiry in the frontseat's log (arrival not measured for this row)"
     return ("loop_stalled (pty input stall, 20x)", trip["reason"], 4.0, trip["stalled_s"], 4.0 + 20 * 0.02 + DT, act)
 
 

@@ -154,10 +154,11 @@ def test_a_backseat_at_another_time_scale_trips_clock_mismatch(tmp_path, frontse
     trip = _one(run.events, "watchdog")
     assert trip["reason"] == "clock_mismatch" and 0.05 < trip["ratio"] < 0.15
     gps = [r for r in raw_lines(log) if r[2] == "<" and r[3].startswith("$GPRMC")]
-    # within two 10 s windows plus one GPS period (1 s of frontseat time = 1 / ratio backseat s) and a
-    # cycle (+ 1 s of backseat time = 0.1 s of wall time for the processes' scheduling)
+    # two verdicts, each at the first GPS sample at least one 10 s window after the previous one
+    # (samples every 1 s of frontseat time = 1 / ratio backseat s), and a cycle (+ 1 s of backseat
+    # time = 0.1 s of wall time for the processes' scheduling)
     waited = (trip["t_wall"] - float(gps[0][0])) * 10.0
-    assert 2 * 10.0 <= waited <= 2 * 10.0 + 1.0 / trip["ratio"] + DT + 1.0, waited
+    assert 2 * 10.0 <= waited <= 2 * (10.0 + 1.0 / trip["ratio"]) + DT + 1.0, waited
     stop = _one(fs.events(), "omstop")
     assert 0.0 < stop["t_mono"] - trip["t_mono"] <= 0.3
 
