@@ -160,6 +160,17 @@ def row_log(d: Path):
             f"stop obeyed at t = {stop_t:.1f} s, {stop_t - last * DT:.2f} s after the last row (tick {last})")
 
 
+def row_attitude(d: Path):
+    fs = Frontseat(d, "--lockstep", "--time-scale", "20", "--faults", "compass_off_at=30")
+    backseat(fs.url, mission(d / "m.toml", action='"stop"', exit_after_s="2.0"), d / "bs", "--lockstep",
+             "--time-scale", "20")
+    fs.stop()
+    trip = first(events(d / "bs"), "watchdog")
+    stop_t = first(fs.events(), "omstop")["t"]
+    return ("attitude_timeout ($C silent from 30 s, lockstep)", trip["reason"], 2.0, trip["age_s"], 2.0 + DT,
+            f"stop obeyed {stop_t - trip['tick'] * DT:.2f} s (simulated) after the trip tick")
+
+
 def row_guidance(d: Path):
     fs = Frontseat(d, "--lockstep", "--time-scale", "20")
     backseat(fs.url, mission(d / "m.toml", law='"los"', action='"stop"', exit_after_s="2.0"), d / "bs", "--lockstep",
@@ -201,7 +212,7 @@ def row_gate(d: Path):
             f"{len(rej)} of {len(fe)} rejected; mission exit {p.returncode}")
 
 
-ROWS = {"nav_timeout": row_nav_timeout, "cycle_rate": row_cycle_rate, "clock_mismatch": row_clock,
+ROWS = {"nav_timeout": row_nav_timeout, "attitude_timeout": row_attitude, "cycle_rate": row_cycle_rate, "clock_mismatch": row_clock,
         "log_failed": row_log, "guidance_failed": row_guidance, "loop_stalled": row_stall, "gate": row_gate}
 
 

@@ -243,3 +243,42 @@ def test_a_second_backseat_on_the_same_device_is_refused(tmp_path, frontseat):
     finally:
         first.send_signal(signal.SIGTERM)
         first.communicate(timeout=30)
+
+
+@pytest.mark.slow
+def test_a_silent_compass_trips_attitude_timeout_and_the_stop_arrives(tmp_path, frontseat):
+    # $C stops at t = 30 s; $OSI keeps coming. Lockstep at 20x (ages on the simulated clock).
+    fs = frontseat("--lockstep", "--time-scale", "20", "--faults", "compass_off_at=30")
+    mission = write_mission(tmp_path / "m.toml", law="afxtlos", mode="oms", action='"stop"', exit_after_s="2.0")
+    log = tmp_path / "bs"
+    res = run_backseat(fs.url, mission, log, "--lockstep", "--time-scale", "20", "--quiet")
+    assert res.returncode == 1, res.stdout + res.stderr
+    run = load_run(log)
+    trip = _one(run.events, "watchdog")
+    assert trip["reason"] == "attitude_timeout"
+    last_c = max(int(r[1]) for r in raw_lines(log) if r[2] == "<" and r[3].startswith("$C"))
+    # the first tick whose attitude is older than the 2.0 s limit: 2.2 s after the last $C at 5 Hz
+    assert (trip["tick"] - last_c) * DT == pytest.approx(2.2)
+    assert 2.0 < trip["age_s"] <= 2.0 + DT + 1e-9
+    c = run.cycles
+    assert c.loc[c["tick"] == trip["tick"] - 1, "nav_age"].iloc[0] <= DT  # the position was fresh
+    stop = _one(fs.events(), "omstop")
+    assert stop["t"] <= (trip["tick"] + 1) * DT + 1e-6
+
+
+@pytest.mark.slow
+def test_a_first_fix_far_from_the_first_waypoint_refuses_the_start(tmp_path, frontseat):
+    # the vehicle is launched 1.1 km north of the mission (a wrong mission file, a wrong origin)
+    fs = frontseat("--lockstep", "--time-scale", "20", "--origin", "40.4337,-86.9212")
+    mission = write_mission(tmp_path / "m.toml", law="afxtlos", mode="oms")
+    log = tmp_path / "bs"
+    res = run_backseat(fs.url, mission, log, "--lockstep", "--time-scale", "20", "--quiet")
+    assert res.returncode == 1, res.stdout + res.stderr
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and "start_refused" in lines[0] and "max_start_distance_m = 500 m" in lines[0]
+    assert "first fix is 11" in lines[0]  # 1110 m
+    run = load_run(log)
+    assert run.events_of("start_refused") and not run.events_of("navigation")
+    sent = [r for r in raw_lines(log) if r[2] == ">" and not r[3].startswith("$OSD")]
+    assert sent == []  # nothing was ever commanded
+    assert not [e for e in fs.events() if e["event"] == "servo_mode"]

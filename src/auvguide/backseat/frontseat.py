@@ -31,7 +31,8 @@ first GPS fix at the surface, a GPS position jump (m, random direction, decaying
 ``gps_settle_s``) at each surfacing, a cut link (the client socket is closed and the port refuses
 connections from ``cut_at`` for ``cut_for`` s of simulated time; on a pseudo-terminal: a dead line,
 nothing sent, input discarded), one impossible fix (``bad_fix_at``: the ``$OSI`` at that time
-is ``bad_fix_m`` ahead along the heading; ``zero_fix_at``: lat = lon = 0), and an input stall (from ``stall_at`` for ``stall_for`` s, default
+is ``bad_fix_m`` ahead along the heading; ``zero_fix_at``: lat = lon = 0), a compass that falls silent (``compass_off_at``: no
+``$C`` from then on), and an input stall (from ``stall_at`` for ``stall_for`` s, default
 for good, the frontseat stops reading its input, as a hung UVC serial task or a line held by
 RTS/CTS flow control: the backseat's commands are not obeyed, and on a serial device its writes
 block once the kernel's few-kB buffer is full; over TCP the socket buffers absorb megabytes).
@@ -69,7 +70,7 @@ from auvguide.core.errors import ConfigError
 _FAULT_KEYS = {
     "latency": 0.0, "drop": 0.0, "corrupt": 0.0, "gps_jump": 0.0, "gps_settle_s": 10.0, "dr_drift": 0.0,
     "dr_dir_deg": 45.0, "cut_at": -1.0, "cut_for": 0.0, "stall_at": -1.0, "stall_for": math.inf, "seed": 0,
-    "bad_fix_at": -1.0, "bad_fix_m": 150.0, "zero_fix_at": -1.0,
+    "bad_fix_at": -1.0, "bad_fix_m": 150.0, "zero_fix_at": -1.0, "compass_off_at": -1.0,
 }
 
 
@@ -92,6 +93,7 @@ class FaultSpec:
     bad_fix_at: float = -1.0
     bad_fix_m: float = 150.0
     zero_fix_at: float = -1.0
+    compass_off_at: float = -1.0
 
     def __post_init__(self):
         for f in ("drop", "corrupt"):
@@ -107,7 +109,7 @@ class FaultSpec:
             raise ConfigError("faults.stall_for", f"must be >= 0 (s, inf = for good), got {self.stall_for!r}")
         if not (math.isfinite(self.bad_fix_m) and self.bad_fix_m >= 0.0):
             raise ConfigError("faults.bad_fix_m", f"must be finite and >= 0, got {self.bad_fix_m!r}")
-        for f in ("cut_at", "stall_at", "bad_fix_at", "zero_fix_at"):
+        for f in ("cut_at", "stall_at", "bad_fix_at", "zero_fix_at", "compass_off_at"):
             if math.isnan(getattr(self, f)) or math.isinf(getattr(self, f)):
                 raise ConfigError(f"faults.{f}", f"must be finite (s; < 0 = never), got {getattr(self, f)!r}")
 
@@ -382,7 +384,10 @@ class FrontseatSim:
     def sentences(self) -> list:
         c, x, n = self.cfg, self.x, self.step_n
         out = []
-        if n % c.compass_every == 0:
+        off = c.faults.compass_off_at
+        if off >= 0 and n == int(round(off / c.h)):
+            self.event("compass_off")
+        if n % c.compass_every == 0 and not (off >= 0 and n >= int(round(off / c.h))):
             out.append(compass_from_si(c.iver, Attitude(x[11], x[10], x[9], x[8], 15.0)))
         if n % c.osi_every == 0:
             xn, ye = self.reported_ne()
