@@ -14,12 +14,22 @@ never float time comparisons):
    speed, timeout); ``omp`` mode runs the backseat's heading and pitch PIDs
    (:mod:`auvguide.control`) and sends ``$OMP`` fin and motor bytes. Commands are re-sent every
    ``command_every`` ticks (at most a quarter of their timeout), ``$OSD`` every ``osd_every`` ticks;
-4. the watchdog: position or attitude older than ``nav_timeout_s``, a guidance step that fails or
-   returns a non-finite command, or (monitor thread) a loop that has not completed a cycle for
+4. the watchdog: position or attitude older than ``nav_timeout_s``, a loop below
+   ``min_rate_fraction`` of its rate for ``rate_alarm_s`` (``cycle_rate``), the frontseat's
+   ``$GPRMC`` clock running at another rate (``clock_mismatch``), a failed log write
+   (``log_failed``), a guidance step that fails or returns a non-finite command, a setpoint
+   source's ``SetpointFault``, or (monitor thread) a loop that has not completed a cycle for
    ``loop_timeout_s`` -> the safe action (``handback``: stop commanding, the frontseat resumes its
-   mission when the last command expires; ``surface``: ``$OMS`` to depth 0 every tick; ``stop``:
-   ``$OMSTOP``), logged with the reason. A trip is latched for the rest of the run;
-5. one row in ``cycles.csv``, all logs flushed.
+   mission when the last command expires; ``surface``: ``$OMS`` to depth 0; ``stop``:
+   ``$OMSTOP``), logged with the reason. A trip is latched for the rest of the run, and the safe
+   action is then the only motion sentence sent: re-sent every tick and at once on every
+   reconnection until the driver exits, each send logged (``safe_action``, written or not);
+5. one row in ``cycles.csv``, all logs written (a failed write cuts the file back to its last
+   complete record and trips ``log_failed``).
+
+Clocks: every age and limit is measured on the mission clock :meth:`BackseatDriver.now`
+(``time.monotonic`` times ``time_scale``; in lockstep the tick time), never counted in ticks.
+Every ``$OSI`` position passes the plausibility gate (:mod:`auvguide.backseat.gate`) first.
 
 Setpoint sources: ``BackseatDriver(..., setpoint_source=src)`` replaces the in-process guidance by
 any object with ``name: str``, ``needs_crab: bool`` and ``setpoints(sol, tick, dt) -> Setpoints``
