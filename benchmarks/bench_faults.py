@@ -189,7 +189,8 @@ def row_guidance(d: Path):
 def row_stall(d: Path):
     fs = Frontseat(d, "--lockstep", "--time-scale", "20", "--faults", "stall_at=10", pty=True)
     backseat(fs.url, mission(d / "m.toml", loop_timeout_s="4.0", nav_timeout_s="20.0", exit_after_s="2.0",
-                             clock_window_s="1000.0", startup_timeout_s="600.0"), d / "bs", "--time-scale", "20",
+                             clock_window_s="1000.0", startup_timeout_s="600.0", rate_alarm_s="600.0"), d / "bs",
+             "--time-scale", "20",
              "--reconnect-s", "0.2")
     time.sleep(1.5)  # the frontseat's last command expires 5 s (simulated) after it stopped reading
     fs.stop()
@@ -198,7 +199,8 @@ def row_stall(d: Path):
     exp = [e for e in fe if e["event"] == "command_expired"]
     act = f"handback: the frontseat's command expired {exp[0]['t_mono'] - trip['t_mono']:.2f} s (wall) after the trip" \
         if exp else "handback: no command expiry in the frontseat's log (arrival not measured for this row)"
-    return ("loop_stalled (pty input stall, 20x)", trip["reason"], 4.0, trip["stalled_s"], 4.0 + 20 * 0.02 + DT, act)
+    return ("loop_stalled (pty input stall, 20x)", trip["reason"], 4.0, trip.get("stalled_s", float("nan")),
+            4.0 + 20 * 0.02 + DT, act)
 
 
 def row_gate(d: Path):
@@ -228,7 +230,7 @@ def main() -> int:
         with tempfile.TemporaryDirectory() as tmp:
             t0 = time.monotonic()
             fault, reason, limit, det, bound, action = ROWS[n](Path(tmp))
-            ok = det <= bound + 1e-9
+            ok = det <= bound + 1e-9  # (NaN: the row tripped another reason: not ok)
             ok_all &= ok
             print(f"{fault:<46} {reason:<16} {limit:>7.2f} {det:>8.3f} {bound:>7.2f}  {'yes' if ok else 'NO '} "
                   f"{action}  [{time.monotonic() - t0:.0f} s]", flush=True)

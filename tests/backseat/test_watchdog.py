@@ -92,10 +92,11 @@ def test_stalled_loop_trips_from_the_monitor_while_the_write_is_blocked(tmp_path
     fs = frontseat("--lockstep", "--time-scale", "20", "--faults", "stall_at=10", pty=True)
     # (the lockstep simulator's clock follows the $OSD, not the backseat's wall clock: the clock
     # check is given a window longer than the run; 600 s of start-up at 20x = 30 s of wall time for
-    # a loaded machine to start the simulator)
+    # a loaded machine to start the simulator; a 100 Hz loop on a loaded machine may run below 80 %
+    # of its rate for a moment: the rate alarm, tested on its own, is widened too)
     mission = write_mission(tmp_path / "m.toml", law="afxtlos", mode="oms", loop_timeout_s="4.0",
                             nav_timeout_s="20.0", exit_after_s="2.0", clock_window_s="1000.0",
-                            startup_timeout_s="600.0")
+                            startup_timeout_s="600.0", rate_alarm_s="600.0")
     log = tmp_path / "bs"
     res = run_backseat(fs.url, mission, log, "--time-scale", "20", "--reconnect-s", "0.2", timeout=120)
     assert res.returncode == 1, res.stdout + res.stderr
