@@ -491,8 +491,9 @@ class BackseatDriver:
     # the loop
     # ------------------------------------------------------------------------------------------
 
-    def _warm_up(self) -> None:
-        """Compile the source's kernels (numba) before the schedule starts."""
+    def warm_up(self) -> None:
+        """Compile the source's kernels (numba) before the schedule starts (``run`` calls it if
+        nobody did; the CLI calls it before it opens the link)."""
         warm = getattr(self.source, "warm_up", None)
         if warm is not None:
             warm(self.dt)
@@ -542,7 +543,7 @@ class BackseatDriver:
 
     def run(self) -> Outcome:
         if not self._warmed:
-            self._warm_up()
+            self.warm_up()
         m, d = self.m, self.m.driver
         self.log.event(0, 0.0, "start", law=self.source.name, mode=self.mode, dry_run=self.dry_run,
                        lockstep=self.lockstep, time_scale=self.time_scale, url=self.link.url)

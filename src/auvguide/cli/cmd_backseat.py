@@ -207,19 +207,22 @@ def _run(args, got: list, holder: dict) -> int:
             shutil.rmtree(log_dir, ignore_errors=True)
         raise ConfigError("--log", f"cannot write in {log_dir}: {exc.strerror or exc}") from None
     link = Link(args.port, baudrate=args.baud, reconnect_interval_s=args.reconnect_s)
-    if "://" not in args.port and not link.open() and "exclusively lock" in link.stats.last_error:
-        log.close()
-        if created:
-            shutil.rmtree(log_dir, ignore_errors=True)
-        raise ConfigError("--port", f"{args.port} is in use by another process (exclusive lock held)")
-    if args.new_run:
-        _say(f"auvguide backseat: logging to {log_dir}")
     driver = None
     try:
         driver = BackseatDriver(mission, link, log, law=args.guidance, mode=args.mode, dry_run=args.dry_run,
                                 time_scale=args.time_scale, lockstep=args.lockstep, say=_say,
                                 status_every_s=0.0 if args.quiet else args.status_every)
         holder["driver"] = driver
+        driver.warm_up()  # compile first, so that the link opens just before the loop starts
+        # a serial device held by another process: refused before anything is sent
+        if "://" not in args.port and not link.open() and "exclusively lock" in link.stats.last_error:
+            link.close()
+            log.close()
+            if created:
+                shutil.rmtree(log_dir, ignore_errors=True)
+            raise ConfigError("--port", f"{args.port} is in use by another process (exclusive lock held)")
+        if args.new_run:
+            _say(f"auvguide backseat: logging to {log_dir}")
         if got:
             driver.request_stop(signal.Signals(got[0]).name)
         outcome = driver.run()
