@@ -187,7 +187,7 @@ def row_guidance(d: Path):
 
 
 def row_stall(d: Path):
-    fs = Frontseat(d, "--lockstep", "--time-scale", "20", "--faults", "stall_at=10", pty=True)
+    fs = Frontseat(d, "--lockstep", "--time-scale", "20", "--faults", "stall_at=40", pty=True)
     backseat(fs.url, mission(d / "m.toml", loop_timeout_s="4.0", nav_timeout_s="20.0", exit_after_s="2.0",
                              clock_window_s="1000.0", startup_timeout_s="600.0", rate_alarm_s="600.0"), d / "bs",
              "--time-scale", "20",
@@ -197,8 +197,13 @@ def row_stall(d: Path):
     trip = first(events(d / "bs"), "watchdog")
     fe = fs.events()
     exp = [e for e in fe if e["event"] == "command_expired"]
-    act = f"handback: the frontseat's command expired {exp[0]['t_mono'] - trip['t_mono']:.2f} s (wall) after the trip" \
-        if exp else "handback: no command expiry in the frontseat's log (arrival not measured for this row)"
+    if not exp:
+        act = "handback: no command expiry in the frontseat's log (arrival not measured for this row)"
+    else:
+        dt = exp[0]["t_mono"] - trip["t_mono"]
+        act = (f"handback: the frontseat's command expired {dt:.2f} s (wall) after the trip" if dt >= 0 else
+               f"handback: the frontseat (not reading) let the last command expire {-dt:.2f} s (wall) before "
+               f"the trip; the blocked write is what the trip detects")
     return ("loop_stalled (pty input stall, 20x)", trip["reason"], 4.0, trip.get("stalled_s", float("nan")),
             4.0 + 20 * 0.02 + DT, act)
 
