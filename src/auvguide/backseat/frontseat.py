@@ -6,7 +6,7 @@ the frontseat's own autopilots from :mod:`auvguide.control` (heading PID and pit
 paper's form, speed PI). The surface is a constraint ``z >= 0``.
 
 Command handling (UVC behaviour as far as public sources show it; the expiry behaviour is this
-simulator's choice, ``shared/docs/iver-remote-helm.md`` 1.4):
+simulator's choice; docs/backseat.md, "The protocol"):
 
 * ``$OMS``: heading, depth, max pitch, speed for ``timeout`` s. The depth loop turns the depth error
   into a pitch reference ``theta_ref = sat(atan((z - z_cmd) / L), max_pitch)`` (``L`` =
@@ -30,7 +30,9 @@ checksum), dead-reckoning drift (m/s while submerged, direction ``dr_dir_deg``) 
 first GPS fix at the surface, a GPS position jump (m, random direction, decaying over
 ``gps_settle_s``) at each surfacing, a cut link (the client socket is closed and the port refuses
 connections from ``cut_at`` for ``cut_for`` s of simulated time; on a pseudo-terminal: a dead line,
-nothing sent, input discarded), and an input stall (from ``stall_at`` for ``stall_for`` s, default
+nothing sent, input discarded), one impossible fix (``bad_fix_at``: the ``$OSI`` at that time
+is ``bad_fix_m`` ahead along the heading; ``zero_fix_at``: lat = lon = 0), a compass that falls silent (``compass_off_at``: no
+``$C`` from then on), and an input stall (from ``stall_at`` for ``stall_for`` s, default
 for good, the frontseat stops reading its input, as a hung UVC serial task or a line held by
 RTS/CTS flow control: the backseat's commands are not obeyed, and on a serial device its writes
 block once the kernel's few-kB buffer is full; over TCP the socket buffers absorb megabytes).
@@ -68,6 +70,7 @@ from auvguide.core.errors import ConfigError
 _FAULT_KEYS = {
     "latency": 0.0, "drop": 0.0, "corrupt": 0.0, "gps_jump": 0.0, "gps_settle_s": 10.0, "dr_drift": 0.0,
     "dr_dir_deg": 45.0, "cut_at": -1.0, "cut_for": 0.0, "stall_at": -1.0, "stall_for": math.inf, "seed": 0,
+    "bad_fix_at": -1.0, "bad_fix_m": 150.0, "zero_fix_at": -1.0, "compass_off_at": -1.0,
 }
 
 
@@ -87,6 +90,10 @@ class FaultSpec:
     stall_at: float = -1.0
     stall_for: float = math.inf
     seed: int = 0
+    bad_fix_at: float = -1.0
+    bad_fix_m: float = 150.0
+    zero_fix_at: float = -1.0
+    compass_off_at: float = -1.0
 
     def __post_init__(self):
         for f in ("drop", "corrupt"):
@@ -100,7 +107,9 @@ class FaultSpec:
             raise ConfigError("faults.gps_settle_s", "must be > 0")
         if not (self.stall_for >= 0.0):  # inf (the default) = for good
             raise ConfigError("faults.stall_for", f"must be >= 0 (s, inf = for good), got {self.stall_for!r}")
-        for f in ("cut_at", "stall_at"):
+        if not (math.isfinite(self.bad_fix_m) and self.bad_fix_m >= 0.0):
+            raise ConfigError("faults.bad_fix_m", f"must be finite and >= 0, got {self.bad_fix_m!r}")
+        for f in ("cut_at", "stall_at", "bad_fix_at", "zero_fix_at", "compass_off_at"):
             if math.isnan(getattr(self, f)) or math.isinf(getattr(self, f)):
                 raise ConfigError(f"faults.{f}", f"must be finite (s; < 0 = never), got {getattr(self, f)!r}")
 
@@ -190,7 +199,7 @@ class FrontseatSim:
         from auvguide.vehicles.remus100 import Remus100Params
 
         self.cfg = cfg
-        self.frame = LocalFrame(*cfg.origin)
+        self.frame = LocalFrame(*cfg.origin, projection="ltp")
         self.P = Remus100Params().to_kernel()
         self.x = np.zeros(12)
         self.x[11] = cfg.psi0
@@ -238,7 +247,8 @@ class FrontseatSim:
 
     def event(self, kind: str, **kw) -> None:
         if self._ev:
-            self._ev.write(json.dumps({"t": self.t, "step": self.step_n, "event": kind, **kw}) + "\n")
+            self._ev.write(json.dumps({"t": self.t, "step": self.step_n, "t_mono": time.monotonic(), "event": kind,
+                                       **kw}) + "\n")
             self._ev.flush()
 
     # -- commands -------------------------------------------------------------------------------
@@ -374,11 +384,23 @@ class FrontseatSim:
     def sentences(self) -> list:
         c, x, n = self.cfg, self.x, self.step_n
         out = []
-        if n % c.compass_every == 0:
+        off = c.faults.compass_off_at
+        if off >= 0 and n == int(round(off / c.h)):
+            self.event("compass_off")
+        if n % c.compass_every == 0 and not (off >= 0 and n >= int(round(off / c.h))):
             out.append(compass_from_si(c.iver, Attitude(x[11], x[10], x[9], x[8], 15.0)))
         if n % c.osi_every == 0:
             xn, ye = self.reported_ne()
             lat, lon = self.frame.to_geodetic(xn, ye)
+            f = c.faults
+            if f.bad_fix_at >= 0 and n == int(round(f.bad_fix_at / c.h)) // c.osi_every * c.osi_every:
+                # one impossible fix, bad_fix_m ahead along the heading (valid checksum)
+                xb, yb = xn + f.bad_fix_m * math.cos(x[11]), ye + f.bad_fix_m * math.sin(x[11])
+                lat, lon = self.frame.to_geodetic(xb, yb)
+                self.event("bad_fix", x=xb, y=yb, true_x=float(x[6]), true_y=float(x[7]))
+            if f.zero_fix_at >= 0 and n == int(round(f.zero_fix_at / c.h)) // c.osi_every * c.osi_every:
+                lat = lon = 0.0
+                self.event("zero_fix")
             U = math.sqrt(x[0] ** 2 + x[1] ** 2 + x[2] ** 2)
             fins = (128 + round(127 * self.delta_r / c.omp.fin_max),) * 2 + (128 + round(127 * self.delta_s / c.omp.fin_max),) * 2
             fins = tuple(int(min(255, max(0, b))) for b in fins) + (int(min(255, max(0, 128 + round(self.n_rpm / 12.0)))),)
@@ -460,9 +482,10 @@ class FrontseatSim:
             self._csv.flush()
 
     # -- server ---------------------------------------------------------------------------------
-    def serve(self, host: str, port: int, *, ready=None) -> dict:
-        """Listen on TCP ``host:port`` and run. ``ready(port)`` is called once listening (port 0 = any)."""
-        p = _TcpPort(host, port)
+    def serve(self, host: str, port: int, *, ready=None, lsock: socket.socket | None = None) -> dict:
+        """Listen on TCP ``host:port`` (or on the listening socket ``lsock``) and run. ``ready(port)``
+        is called once listening (port 0 = any)."""
+        p = _TcpPort(host, port, lsock)
         return self._serve(p, (lambda: ready(p.port)) if ready else None)
 
     def serve_pty(self, *, ready=None, link: str | Path | None = None) -> dict:
@@ -587,11 +610,16 @@ class FrontseatSim:
 
 
 def _listen(host: str, port: int) -> socket.socket:
-    s = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-    s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-    s.bind((host, port))
-    s.listen(1)
-    s.setblocking(False)
+    """A non-blocking listening TCP socket (IPv6 when ``host`` holds a ':'); raises OSError."""
+    s = socket.socket(socket.AF_INET6 if ":" in host else socket.AF_INET, socket.SOCK_STREAM)
+    try:
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        s.bind((host, port))
+        s.listen(1)
+        s.setblocking(False)
+    except BaseException:
+        s.close()
+        raise
     return s
 
 
@@ -601,9 +629,9 @@ class _TcpPort:
 
     kind = "tcp"
 
-    def __init__(self, host: str, port: int):
+    def __init__(self, host: str, port: int, lsock: socket.socket | None = None):
         self.host = host
-        self.lsock: socket.socket | None = _listen(host, port)
+        self.lsock: socket.socket | None = lsock if lsock is not None else _listen(host, port)
         self.port = self.lsock.getsockname()[1]
         self.name = f"{host}:{self.port}"
         self.client: socket.socket | None = None
