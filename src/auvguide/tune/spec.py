@@ -9,7 +9,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import tomllib
+from auvguide._compat import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
