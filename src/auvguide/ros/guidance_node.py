@@ -1,0 +1,299 @@
+"""The guidance node: ``odometry`` in, ``guidance/*`` setpoints and diagnostics out.
+
+One :class:`~auvguide.guidance.runner.GuidanceRunner` (the mission's law, gains, waypoints and
+switching policy, exactly as the backseat builds them) steps once per odometry message
+(``trigger = "odometry"``, default: the communication node publishes odometry at the mission rate)
+or on a wall timer at ``rate_hz`` with the newest odometry (``trigger = "timer"``). The law's step
+is always ``1 / rate_hz``. Frames are converted once, here: Odometry (``map`` ENU, ``base_link``
+FLU) -> NED position, zyx Euler angles, FRD body velocities (-> crab angles, as the backseat's
+navigation); the command back to ENU yaw and FLU pitch (positive nose down). See docs/ros2.md.
+
+Watchdog status in the diagnostics: ``ok``; ``odometry_stale`` (no odometry for
+``odometry_timeout_s``: no setpoints are published, the communication node's watchdog then takes
+the safe action); ``no_crab`` (a law that needs crab angles and no DVL velocities);
+``guidance_failed`` (the law raised or returned a non-finite command).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from nav_msgs.msg import Odometry
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.node import Node
+from std_msgs.msg import Float64
+
+from auvguide.core.errors import ConfigError
+from auvguide.ros import frames
+from auvguide.ros.common import (
+    QOS, TOPIC_DEPTH, TOPIC_DIAGNOSTICS, TOPIC_HEADING, TOPIC_ODOMETRY, TOPIC_PITCH, TOPIC_SPEED, OdomNED,
+    is_finite, odom_ned, stamp_from_ns,
+)
+
+TRIGGERS = ("odometry", "timer")
+READ_ONLY = ("mission", "guidance", "rate_hz", "trigger")
+CRAB_MIN_SURGE = 0.2
+"""Below this surge (m/s) the crab angles are taken as 0, as the backseat's navigation does."""
+
+
+def crab_from_body(o: OdomNED) -> tuple[float, float]:
+    """``(alpha, beta)`` from FRD body velocities and attitude (paper definitions); NaN when not measured."""
+    if not is_finite(o.u, o.v, o.w):
+        return (math.nan, math.nan)
+    if o.u <= CRAB_MIN_SURGE:
+        return (0.0, 0.0)
+    from auvguide.vehicles.crab import crab_angles
+
+    return crab_angles(o.u, o.v, o.w, o.phi, o.theta)
+
+
+def oms_depth_target(z: float, theta_d: float, driver) -> float:
+    """The depth set-point of a pitch command: ``z - L tan(theta_d)`` clamped to ``[0, max_depth]``
+    (the backseat's ``$OMS`` rule, ``L = driver.oms_depth_lookahead``)."""
+    return min(max(z - driver.oms_depth_lookahead * math.tan(theta_d), 0.0), driver.max_depth)
+
+
+def _gain_value(name: str, v, default):
+    if isinstance(default, bool):
+        if not isinstance(v, bool):
+            raise ConfigError(f"gains.{name}", f"must be a bool, got {v!r}")
+        return v
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise ConfigError(f"gains.{name}", f"must be a number, got {v!r}")
+    return float(v)
+
+
+class GuidanceNode(Node):
+    """See the module docstring. ``mission_path``/``law`` are the CLI defaults of the ``mission`` and
+    ``guidance`` parameters (``--ros-args -p`` overrides both, and every ``gains.<name>``)."""
+
+    def __init__(self, mission_path: str, law: str | None = None, *, context=None, name: str = "auvguide_guidance"):
+        from auvguide.backseat.mission import load_mission
+        from auvguide.guidance.runner import GuidanceRunner
+
+        super().__init__(name, context=context)
+        dyn = ParameterDescriptor(dynamic_typing=True)
+        mission_path = self._declare("mission", mission_path or "", "string")
+        if not mission_path:
+            raise ConfigError("mission", "is required (--mission FILE or -p mission:=FILE)")
+        self.mission = load_mission(mission_path)
+        law_name = self._declare("guidance", law or self.mission.law, "string")
+        self.law, base = self.mission.make_law(law_name)
+        self.rate_hz = self._declare("rate_hz", self.mission.driver.rate_hz, "number")
+        if not (math.isfinite(self.rate_hz) and 0 < self.rate_hz <= 100):
+            raise ConfigError("rate_hz", f"must be in (0, 100] Hz, got {self.rate_hz!r}")
+        self.trigger = self._declare("trigger", "odometry", "string")
+        if self.trigger not in TRIGGERS:
+            raise ConfigError("trigger", f"must be one of {', '.join(TRIGGERS)}, got {self.trigger!r}")
+        self.odometry_timeout_s = self._declare("odometry_timeout_s", self.mission.watchdog.nav_timeout_s, "number")
+        if not (math.isfinite(self.odometry_timeout_s) and self.odometry_timeout_s > 0):
+            raise ConfigError("odometry_timeout_s", f"must be > 0, got {self.odometry_timeout_s!r}")
+        changes = {}
+        for f in dataclasses.fields(base):
+            default = getattr(base, f.name)
+            v = self.declare_parameter(f"gains.{f.name}", default, dyn).value
+            changes[f.name] = _gain_value(f.name, v, default)
+        try:
+            self.params = dataclasses.replace(base, **changes)
+        except ConfigError as exc:
+            raise ConfigError(f"gains.{exc.field}", str(exc).split(": ", 1)[-1]) from None
+        self.dt = 1.0 / self.rate_hz
+        self.runner = GuidanceRunner(self.law, self.mission.waypoints_ned(), self.mission.make_policy(),
+                                     params=self.params)
+        self._warm_up()
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.pub = {t: self.create_publisher(Float64, t, QOS) for t in (TOPIC_HEADING, TOPIC_PITCH, TOPIC_DEPTH,
+                                                                            TOPIC_SPEED)}
+        self.pub_diag = self.create_publisher(DiagnosticArray, TOPIC_DIAGNOSTICS, QOS)
+        self.sub = self.create_subscription(Odometry, TOPIC_ODOMETRY, self._on_odometry, QOS)
+        self.timer = self.create_timer(self.dt, self._on_timer)
+        self.latest: Odometry | None = None
+        self.latest_ns = 0  # monotonic receive time
+        self.used_stamp_ns = None
+        self.steps = 0
+        self.state = "wait_odometry"
+        self.watchdog = "ok"
+        self.last_step_mono_ns = time.monotonic_ns()
+        self.step_latency_s: list[float] = []
+
+    # -- parameters ----------------------------------------------------------------------------
+
+    def _declare(self, name: str, default, kind: str):
+        v = self.declare_parameter(name, default, ParameterDescriptor(dynamic_typing=True)).value
+        if kind == "string" and not isinstance(v, str):
+            raise ConfigError(name, f"must be a string, got {v!r}")
+        if kind == "number":
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                raise ConfigError(name, f"must be a number, got {v!r}")
+            v = float(v)
+        return v
+
+    def _on_set_parameters(self, params) -> SetParametersResult:
+        changes = {}
+        for p in params:
+            if p.name in READ_ONLY or p.name == "odometry_timeout_s":
+                if p.name == "odometry_timeout_s" and isinstance(p.value, (int, float)) and not isinstance(p.value, bool) \
+                        and math.isfinite(p.value) and p.value > 0:
+                    continue
+                return SetParametersResult(successful=False,
+                                           reason=f"{p.name}: read-only while running (restart the node)"
+                                           if p.name in READ_ONLY else f"{p.name}: must be > 0, got {p.value!r}")
+            if not p.name.startswith("gains."):
+                return SetParametersResult(successful=False, reason=f"{p.name}: unknown parameter")
+            key = p.name[len("gains."):]
+            if not hasattr(self.params, key):
+                return SetParametersResult(successful=False, reason=f"{p.name}: unknown gain of {self.law.name}")
+            try:
+                changes[key] = _gain_value(key, p.value, getattr(self.params, key))
+            except ConfigError as exc:
+                return SetParametersResult(successful=False, reason=str(exc))
+        if changes:
+            try:
+                new = dataclasses.replace(self.params, **changes)
+            except ConfigError as exc:
+                return SetParametersResult(successful=False, reason=f"gains.{exc}")
+            self.params = new
+            self.runner.params = new
+        for p in params:
+            if p.name == "odometry_timeout_s":
+                self.odometry_timeout_s = float(p.value)
+        return SetParametersResult(successful=True)
+
+    # -- loop ----------------------------------------------------------------------------------
+
+    def _warm_up(self) -> None:
+        """Compile the law's kernel before the first odometry (a throw-away runner)."""
+        import numpy as np
+
+        from auvguide.guidance.runner import GuidanceRunner
+
+        wp = self.mission.waypoints_ned()
+        r = GuidanceRunner(self.law, wp, self.mission.make_policy(), params=self.params)
+        r.update(wp[0] + np.array([1.0, 1.0, 0.5]), self.dt, crab=(0.0, 0.0) if self.law.needs_crab else None)
+
+    def _on_odometry(self, msg: Odometry) -> None:
+        self.latest, self.latest_ns = msg, time.monotonic_ns()
+        if self.trigger == "odometry":
+            self._step(msg)
+
+    def _on_timer(self) -> None:
+        age = (time.monotonic_ns() - self.latest_ns) * 1e-9 if self.latest is not None else math.inf
+        if age > self.odometry_timeout_s:
+            if self.state != "wait_odometry" or self.latest is not None:
+                self.watchdog = "odometry_stale"
+            self._publish_diag(None, None, level=DiagnosticStatus.ERROR if self.watchdog != "ok" else DiagnosticStatus.WARN,
+                               message=f"no odometry for {age:.2f} s" if self.latest is not None else "waiting for odometry")
+            return
+        if self.trigger == "timer":
+            self._step(self.latest)
+
+    def _step(self, msg: Odometry) -> None:
+        t0 = time.perf_counter()
+        o = odom_ned(msg)
+        self.watchdog = "ok"
+        if not is_finite(*o.p_ned, o.phi, o.theta, o.psi):
+            self._fault("bad_odometry", f"non-finite pose in odometry at stamp {o.stamp_ns}", o)
+            return
+        crab = None
+        if self.law.needs_crab:
+            crab = crab_from_body(o)
+            if not is_finite(*crab):
+                self._fault("no_crab", f"{self.law.name} needs the body velocities (crab angles)", o)
+                return
+        try:
+            out = self.runner.update(o.p_ned, self.dt, crab=crab)
+        except Exception as exc:  # noqa: BLE001 - any failure of the law is a watchdog event
+            self._fault("guidance_failed", f"{type(exc).__name__}: {exc}", o)
+            return
+        psi_d, theta_d = out.command.psi_d, out.command.theta_d
+        if not is_finite(psi_d, theta_d):
+            self._fault("guidance_failed", f"non-finite command psi_d={psi_d}, theta_d={theta_d}", o)
+            return
+        self.steps += 1
+        self.state = "completed" if out.completed else "active"
+        depth = oms_depth_target(o.z, theta_d, self.mission.driver)
+        self.pub[TOPIC_HEADING].publish(Float64(data=frames.yaw_enu_from_ned(psi_d)))
+        self.pub[TOPIC_PITCH].publish(Float64(data=frames.pitch_flu_from_frd(theta_d)))
+        self.pub[TOPIC_DEPTH].publish(Float64(data=depth))
+        self.pub[TOPIC_SPEED].publish(Float64(data=self.mission.speed))
+        self.step_latency_s.append(time.perf_counter() - t0)
+        self._publish_diag(o, out, level=DiagnosticStatus.OK, message=self.state,
+                           extra={"psi_d": psi_d, "theta_d": theta_d, "depth_d": depth, "speed": self.mission.speed})
+        self.last_step_mono_ns = time.monotonic_ns()
+
+    def _fault(self, reason: str, detail: str, o: OdomNED) -> None:
+        self.watchdog = reason
+        self.get_logger().error(f"{reason}: {detail}")
+        self._publish_diag(o, None, level=DiagnosticStatus.ERROR, message=detail)
+
+    def _publish_diag(self, o: OdomNED | None, out, *, level, message: str, extra: dict | None = None) -> None:
+        arr = DiagnosticArray()
+        arr.header.stamp = stamp_from_ns(o.stamp_ns) if o is not None else self.get_clock().now().to_msg()
+        st = DiagnosticStatus(level=level, name="auvguide/guidance", message=message,
+                              hardware_id=self.mission.name)
+        kv = {"state": self.state, "watchdog": self.watchdog, "law": self.law.name, "step": self.steps,
+              "trigger": self.trigger}
+        if o is not None:
+            kv["odom_stamp_ns"] = o.stamp_ns
+        if out is not None:
+            kv.update(out.diagnostics._asdict())
+            kv["k_active"] = out.k_active
+            kv["active_waypoint"] = out.k_active + 1
+            kv["completed"] = bool(out.completed)
+        kv.update(extra or {})
+        st.values = [KeyValue(key=k, value=repr(v) if isinstance(v, float) else str(v)) for k, v in kv.items()]
+        arr.status = [st]
+        self.pub_diag.publish(arr)
+
+
+def diag_values(arr: DiagnosticArray) -> dict:
+    """KeyValues of the first status as a dict (numbers parsed; floats round-trip exactly)."""
+    out = {}
+    st = arr.status[0]
+    for kv in st.values:
+        v = kv.value
+        try:
+            out[kv.key] = int(v)
+        except ValueError:
+            try:
+                out[kv.key] = float(v)
+            except ValueError:
+                out[kv.key] = v
+    out["_level"] = int.from_bytes(st.level, "little") if isinstance(st.level, bytes) else int(st.level)
+    out["_message"] = st.message
+    return out
+
+
+def main(mission: str, law: str | None, ros_args: list[str] | None) -> int:
+    """Run the node until SIGINT/SIGTERM (exit 0); bad input -> ConfigError (exit 2)."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+
+    from auvguide.ros.common import StopFlag, init_context
+
+    stop = StopFlag()
+    previous = stop.install()
+    ctx = init_context(ros_args)
+    node = None
+    try:
+        node = GuidanceNode(mission, law, context=ctx)
+        ex = SingleThreadedExecutor(context=ctx)
+        ex.add_node(node)
+        node.get_logger().info(f"guidance {node.law.name} on {node.mission.name}: {node.rate_hz:g} Hz, "
+                               f"trigger {node.trigger}")
+        print(f"ros guidance: ready ({node.law.name}, {node.rate_hz:g} Hz, trigger {node.trigger})", flush=True)
+        while not stop.event.is_set():
+            ex.spin_once(timeout_sec=0.05)
+        print(f"ros guidance: stopped by signal {stop.signum} after {node.steps} steps", flush=True)
+        return 0
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.shutdown(context=ctx)
+        import signal as _s
+
+        for sig, h in previous.items():
+            _s.signal(sig, h)
