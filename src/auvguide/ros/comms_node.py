@@ -1,0 +1,309 @@
+"""The communication node: the Iver frontseat link on one side, ROS 2 topics on the other.
+
+It *is* the backseat driver (:class:`~auvguide.backseat.driver.BackseatDriver`: transport, codec,
+navigation, pacing, ``$OMS``/``$OMP`` commands, watchdog and safe actions, logs), with its setpoint
+source replaced by :class:`RosSetpointSource`:
+
+* every active tick the navigation solution (the backseat's conversion of ``$OSI``/``$C``/``$DVL``
+  to NED) is published on ``odometry`` (``map`` ENU / ``base_link`` FLU), then the source waits up
+  to ``reply_timeout_s`` (wall) for the guidance node's answer to *that* message (its diagnostics
+  carry the odometry stamp) and the four ``guidance/*`` setpoints;
+* no answer: the newest earlier setpoints are used while they are younger than
+  ``guidance_timeout_s`` (mission time); older -> ``SetpointFault("guidance_stale")``: the driver's
+  watchdog trips and takes the mission's safe action, exactly as for any backseat fault;
+* a fault reported by the guidance node (``guidance_failed``, ``no_crab``, ...) trips the watchdog
+  with that reason.
+
+``frontseat/status`` (``diagnostic_msgs/msg/DiagnosticArray``) is published once per driver cycle
+from the cycle's log row (state, watchdog, link, frontseat mode, navigation ages, the command sent);
+``odometry`` is also published on cycles without guidance (tripped, completed) while navigation exists.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+from types import SimpleNamespace
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import ParameterDescriptor
+from nav_msgs.msg import Odometry
+from rclpy.node import Node
+from std_msgs.msg import Float64
+
+from auvguide.backseat.logs import RunLog
+from auvguide.backseat.setpoints import SetpointFault, Setpoints
+from auvguide.core.errors import ConfigError
+from auvguide.ros import frames
+from auvguide.ros.common import (
+    QOS, SETPOINT_TOPICS, TOPIC_DEPTH, TOPIC_DIAGNOSTICS, TOPIC_HEADING, TOPIC_ODOMETRY, TOPIC_PITCH, TOPIC_SPEED,
+    TOPIC_STATUS, odometry_msg,
+)
+
+DIAG_KEYS = ("x_e", "y_e", "z_e", "alpha_hat", "beta_hat", "Delta_h", "Delta_v", "aux")
+STATUS_KEYS = ("tick", "t", "state", "watchdog", "watchdog_reason", "link_up", "fs_mode", "lat", "lon", "x", "y", "z",
+               "psi", "theta", "nav_age", "att_age", "k_active", "cmd_mode", "cmd_heading", "cmd_depth", "cmd_speed",
+               "delta_r", "delta_s", "lines_in", "lines_out", "garbage")
+
+
+class CommsNode(Node):
+    """Publishers, subscriptions and the newest guidance answer (callbacks run on the spin thread)."""
+
+    def __init__(self, mission, *, time_scale: float = 1.0, context=None, name: str = "auvguide_comms"):
+        super().__init__(name, context=context)
+        self.first_reply_timeout_s = 0.5 * mission.watchdog.loop_timeout_s / time_scale
+        dyn = ParameterDescriptor(dynamic_typing=True)
+        period = mission.driver.period
+        self.reply_timeout_s = self._num(self.declare_parameter("reply_timeout_s", 0.5 * period / time_scale, dyn)
+                                         .value, "reply_timeout_s", lo=0.0, hi=60.0)
+        self.guidance_timeout_s = self._num(self.declare_parameter("guidance_timeout_s",
+                                                                   mission.watchdog.nav_timeout_s, dyn).value,
+                                            "guidance_timeout_s", lo=period, hi=3600.0)
+        self.discovery_wait_s = self._num(self.declare_parameter("discovery_wait_s", 5.0, dyn).value,
+                                          "discovery_wait_s", lo=0.0, hi=600.0)
+        self.pub_odom = self.create_publisher(Odometry, TOPIC_ODOMETRY, QOS)
+        self.pub_status = self.create_publisher(DiagnosticArray, TOPIC_STATUS, QOS)
+        self.cond = threading.Condition()
+        self.count = {t: 0 for t in (*SETPOINT_TOPICS, TOPIC_DIAGNOSTICS, "steps", "diag_any")}
+        self.value = {t: math.nan for t in SETPOINT_TOPICS}
+        self.diag: dict = {}
+        for t in SETPOINT_TOPICS:
+            self.create_subscription(Float64, t, lambda m, t=t: self._on_float(t, m), QOS)
+        self.create_subscription(DiagnosticArray, TOPIC_DIAGNOSTICS, self._on_diag, QOS)
+
+    def graph_ready(self) -> bool:
+        """The guidance node subscribes ``odometry``, publishes the four setpoints, and its
+        diagnostics have reached this node."""
+        return (self.pub_odom.get_subscription_count() > 0 and self.count["diag_any"] > 0
+                and all(self.count_publishers(t) > 0 for t in SETPOINT_TOPICS))
+
+    @staticmethod
+    def _num(v, name: str, lo: float, hi: float) -> float:
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not (lo <= float(v) <= hi):
+            raise ConfigError(name, f"must be a number in [{lo:g}, {hi:g}], got {v!r}")
+        return float(v)
+
+    def _on_float(self, topic: str, msg: Float64) -> None:
+        with self.cond:
+            self.value[topic] = float(msg.data)
+            self.count[topic] += 1
+            self.cond.notify_all()
+
+    def _on_diag(self, msg: DiagnosticArray) -> None:
+        from auvguide.ros.guidance_node import diag_values
+
+        if not msg.status:
+            return
+        d = diag_values(msg)
+        with self.cond:
+            self.diag = d
+            self.count["diag_any"] += 1
+            if "odom_stamp_ns" in d:  # the answer to an odometry message (a step or a fault)
+                self.count[TOPIC_DIAGNOSTICS] += 1
+            if "psi_d" in d:  # a step that published the four setpoints
+                self.count["steps"] += 1
+            self.cond.notify_all()
+
+    def publish_status(self, row) -> None:
+        arr = DiagnosticArray()
+        arr.header.stamp = self.get_clock().now().to_msg()
+        tripped = bool(row.get("watchdog"))
+        st = DiagnosticStatus(level=DiagnosticStatus.ERROR if tripped else DiagnosticStatus.OK,
+                              name="auvguide/frontseat", message=str(row.get("state", "")),
+                              hardware_id="iver3")
+        vals = []
+        for k in STATUS_KEYS:
+            v = row.get(k)
+            if v is None:
+                continue
+            vals.append(KeyValue(key=k, value=repr(v) if isinstance(v, float) else str(v)))
+        st.values = vals
+        arr.status = [st]
+        self.pub_status.publish(arr)
+
+
+class RosSetpointSource:
+    """The driver's setpoint source backed by the guidance node (see the module docstring)."""
+
+    def __init__(self, node: CommsNode, *, name: str, needs_crab: bool, speed_default: float):
+        self.node = node
+        self.name = name
+        self.needs_crab = bool(needs_crab)
+        self.speed_default = float(speed_default)
+        self.last: Setpoints | None = None
+        self.last_tick = -1
+        self.published_tick = -1
+        self._last_stamp = 0
+        self.replies = 0
+        self.missed = 0
+        self.first_tick = -1  # the first request (a guidance node that never answers is stale from there)
+
+    def publish_odometry(self, sol, tick: int) -> int:
+        stamp = max(time.time_ns(), self._last_stamp + 1)
+        self._last_stamp = stamp
+        self.node.pub_odom.publish(odometry_msg(stamp, sol.x, sol.y, sol.z, sol.phi, sol.theta, sol.psi,
+                                                sol.u, sol.v, sol.w))
+        self.published_tick = tick
+        return stamp
+
+    def setpoints(self, sol, tick: int, dt: float) -> Setpoints:
+        n = self.node
+        with n.cond:
+            before = dict(n.count)
+        stamp = self.publish_odometry(sol, tick)
+
+        def answered():
+            d = n.diag
+            if n.count[TOPIC_DIAGNOSTICS] == before[TOPIC_DIAGNOSTICS] or d.get("odom_stamp_ns") != stamp:
+                return False
+            if d.get("watchdog") != "ok":
+                return True
+            # each guidance step publishes the four setpoints, then its diagnostics: every setpoint topic
+            # must have advanced as often as the diagnostics did since the odometry went out
+            n_steps = n.count["steps"] - before["steps"]
+            return all(n.count[t] - before[t] >= n_steps for t in SETPOINT_TOPICS)
+
+        # the first answer may take longer (discovery, the guidance node's first step), but never long
+        # enough to look like a stalled loop to the driver's monitor
+        wait = n.reply_timeout_s if self.last is not None else max(n.reply_timeout_s, n.first_reply_timeout_s)
+        with n.cond:
+            got = n.cond.wait_for(answered, timeout=wait)
+            d = dict(n.diag)
+            values = dict(n.value)
+        if self.first_tick < 0:
+            self.first_tick = tick
+        if got:
+            if d.get("watchdog") != "ok":
+                reason = str(d.get("watchdog"))
+                raise SetpointFault(reason, f"guidance node: {d.get('_message', '')}")
+            self.replies += 1
+            diag = {k: float(d[k]) for k in DIAG_KEYS if isinstance(d.get(k), (int, float))}
+            self.last = Setpoints(
+                psi_d=frames.psi_ned_from_enu(values[TOPIC_HEADING]),
+                theta_d=frames.theta_frd_from_flu(values[TOPIC_PITCH]),
+                speed=values[TOPIC_SPEED], depth_d=values[TOPIC_DEPTH], k_active=int(d.get("k_active", 0)),
+                completed=bool(d.get("completed") in (True, "True")), diagnostics=diag)
+            self.last_tick = tick
+            return self.last
+        self.missed += 1
+        if self.first_tick < 0:
+            self.first_tick = tick
+        age = (tick - (self.first_tick if self.last is None else self.last_tick)) * dt
+        if self.last is None or age > n.guidance_timeout_s:
+            raise SetpointFault("guidance_stale", "no setpoints from the guidance node " +
+                                ("yet" if self.last is None else f"for {age:.2f} s") +
+                                f" > {n.guidance_timeout_s:g} s")
+        return self.last
+
+
+class PublishingRunLog(RunLog):
+    """The backseat's RunLog that also publishes ``frontseat/status`` (and ``odometry`` on cycles
+    without guidance) from each cycle row."""
+
+    def __init__(self, *a, node: CommsNode, source: RosSetpointSource, **kw):
+        super().__init__(*a, **kw)
+        self.node, self.source = node, source
+
+    def cycle(self, row) -> None:
+        super().cycle(row)
+        try:
+            tick = int(row.get("tick", -1))
+            if self.source.published_tick != tick and row.get("x") is not None and all(
+                    isinstance(row.get(k), float) and math.isfinite(row[k]) for k in ("x", "y", "z", "psi")):
+                # the row carries the NavSolution fields
+                s = SimpleNamespace(**{k: math.nan if row.get(k) is None else float(row[k])
+                                       for k in ("x", "y", "z", "phi", "theta", "psi", "u", "v", "w")})
+                self.source.publish_odometry(s, tick)
+            self.node.publish_status(row)
+        except Exception as exc:  # noqa: BLE001 - publishing must never break the driver's cycle
+            self.node.get_logger().warning(f"status not published: {exc}")
+
+
+def main(args) -> int:
+    """``auvguide ros comms``: exit codes as ``auvguide backseat``."""
+    import signal
+
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+
+    from auvguide.backseat.driver import BackseatDriver
+    from auvguide.backseat.mission import load_mission
+    from auvguide.backseat.transport import Link
+    from auvguide.ros.common import StopFlag, init_context
+
+    mission = load_mission(args.mission)
+    law, params = mission.make_law(args.guidance)
+    stop = StopFlag()
+    holder: dict = {}
+    previous = {}
+
+    def _on_signal(signum, frame):
+        if stop.signum is None:
+            stop.signum = signum
+        stop.event.set()
+        if "driver" in holder:
+            holder["driver"].request_stop(signal.Signals(stop.signum).name)
+
+    if threading.current_thread() is threading.main_thread():
+        previous = {s: signal.signal(s, _on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    ctx = init_context(getattr(args, "ros_args", None))
+    node = ex = spin = log = link = None
+    try:
+        node = CommsNode(mission, time_scale=args.time_scale, context=ctx)
+        ex = SingleThreadedExecutor(context=ctx)
+        ex.add_node(node)
+        spinning = threading.Event()
+        spinning.set()
+
+        def _spin():
+            while spinning.is_set() and ctx.ok():
+                ex.spin_once(timeout_sec=0.02)
+
+        spin = threading.Thread(target=_spin, name="comms-spin", daemon=True)
+        spin.start()
+        source = RosSetpointSource(node, name=f"ros:{law.name}", needs_crab=law.needs_crab,
+                                   speed_default=mission.speed)
+        meta = {"mission": mission.name, "mission_file": str(args.mission), "law": law.name, "params": repr(params),
+                "mode": args.mode or mission.driver.mode, "port": args.port, "rate_hz": mission.driver.rate_hz,
+                "origin": [mission.frame.lat0_deg, mission.frame.lon0_deg], "geodesy": mission.geodesy,
+                "waypoints_ned": mission.waypoints_ned().tolist(), "time_scale": args.time_scale,
+                "lockstep": args.lockstep, "dry_run": args.dry_run, "setpoint_source": "ros",
+                "reply_timeout_s": node.reply_timeout_s, "guidance_timeout_s": node.guidance_timeout_s}
+        log = PublishingRunLog(args.log, fsync=mission.fsync, meta=meta, node=node, source=source)
+        link = Link(args.port, baudrate=args.baud, reconnect_interval_s=args.reconnect_s)
+        driver = BackseatDriver(mission, link, log, mode=args.mode, dry_run=args.dry_run, time_scale=args.time_scale,
+                                lockstep=args.lockstep, setpoint_source=source)
+        holder["driver"] = driver
+        t_end = time.monotonic() + node.discovery_wait_s
+        while not node.graph_ready() and time.monotonic() < t_end and not stop.event.is_set():
+            time.sleep(0.02)  # the guidance node is up both ways (the watchdog covers one that never comes)
+        if stop.signum is not None:
+            driver.request_stop(signal.Signals(stop.signum).name)
+        print(f"ros comms: ready ({args.port}, {mission.driver.rate_hz:g} Hz, reply timeout "
+              f"{node.reply_timeout_s:g} s, guidance timeout {node.guidance_timeout_s:g} s)", flush=True)
+        outcome = driver.run()
+        spinning.clear()
+    finally:
+        if link is not None:
+            link.close()
+        if log is not None:
+            log.close()
+        if spin is not None:
+            spin.join(timeout=2)
+        if node is not None:
+            node.destroy_node()
+        rclpy.shutdown(context=ctx)
+        for s, h in previous.items():
+            signal.signal(s, h)
+    print(f"ros comms: {outcome.status} ({outcome.reason}) after {outcome.ticks} cycles; guidance replies "
+          f"{source.replies}, missed {source.missed}; lines in {driver.counts['lines_in']}, out "
+          f"{driver.counts['lines_out']}; log {args.log}", flush=True)
+    if outcome.status == "completed":
+        return 0
+    import sys
+
+    print(f"auvguide ros comms: {outcome.status}: {outcome.reason}", file=sys.stderr)
+    if outcome.status == "interrupted":
+        return 128 + (stop.signum or signal.SIGINT)
+    return 1
