@@ -22,7 +22,9 @@ def run(args) -> int:
     tables = []
     for d in args.logdirs:
         try:
-            r = load_run(d)
+            from auvguide.analysis.rosbag import is_bag, load_bag  # ROS bags: docs/ros2.md
+
+            r = load_bag(d) if is_bag(d) else load_run(d)
         except FileNotFoundError as exc:
             raise ConfigError("logdir", f"{d}: not a backseat log directory ({exc.filename} missing)") from None
         s = summary(r)

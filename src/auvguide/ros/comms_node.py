@@ -42,7 +42,7 @@ from auvguide.ros.common import (
 )
 
 DIAG_KEYS = ("x_e", "y_e", "z_e", "alpha_hat", "beta_hat", "Delta_h", "Delta_v", "aux")
-STATUS_KEYS = ("tick", "t", "state", "watchdog", "watchdog_reason", "link_up", "fs_mode", "lat", "lon", "x", "y", "z",
+STATUS_KEYS = ("tick", "t", "odom_stamp_ns", "state", "watchdog", "watchdog_reason", "link_up", "fs_mode", "lat", "lon", "x", "y", "z",
                "psi", "theta", "nav_age", "att_age", "k_active", "cmd_mode", "cmd_heading", "cmd_depth", "cmd_speed",
                "delta_r", "delta_s", "lines_in", "lines_out", "garbage")
 
@@ -215,6 +215,9 @@ class PublishingRunLog(RunLog):
                 s = SimpleNamespace(**{k: math.nan if row.get(k) is None else float(row[k])
                                        for k in ("x", "y", "z", "phi", "theta", "psi", "u", "v", "w")})
                 self.source.publish_odometry(s, tick)
+            row = dict(row)
+            if self.source.published_tick == tick:
+                row["odom_stamp_ns"] = self.source._last_stamp
             self.node.publish_status(row)
         except Exception as exc:  # noqa: BLE001 - publishing must never break the driver's cycle
             self.node.get_logger().warning(f"status not published: {exc}")

@@ -108,6 +108,22 @@ def ned_euler_from_quat_enu_flu(x: float, y: float, z: float, w: float) -> tuple
     return roll, theta_frd_from_flu(pitch), psi_ned_from_enu(yaw)
 
 
+CRAB_MIN_SURGE = 0.2
+"""Below this surge (m/s) the crab angles are taken as 0 (undefined at rest), as the backseat's navigation does."""
+
+
+def crab_from_body(u: float, v: float, w: float, phi: float, theta: float) -> tuple[float, float]:
+    """Crab angles ``(alpha, beta)`` (rad, paper definitions) from FRD body velocities and attitude,
+    with the backseat's rule: 0 below :data:`CRAB_MIN_SURGE`, NaN when the velocities are not measured."""
+    if not all(math.isfinite(c) for c in (u, v, w)):
+        return (math.nan, math.nan)
+    if u <= CRAB_MIN_SURGE:
+        return (0.0, 0.0)
+    from auvguide.vehicles.crab import crab_angles
+
+    return crab_angles(u, v, w, phi, theta)
+
+
 def matrix_enu_flu_from_ned_euler(phi: float, theta: float, psi: float) -> np.ndarray:
     """``T R_nb F``: the rotation FLU -> ENU built from the NED/FRD one (the reference of the tests)."""
     return T_ENU_NED @ Rzyx(phi, theta, psi) @ F_FRD_FLU

@@ -35,19 +35,11 @@ from auvguide.ros.common import (
 
 TRIGGERS = ("odometry", "timer")
 READ_ONLY = ("mission", "guidance", "rate_hz", "trigger")
-CRAB_MIN_SURGE = 0.2
-"""Below this surge (m/s) the crab angles are taken as 0, as the backseat's navigation does."""
 
 
 def crab_from_body(o: OdomNED) -> tuple[float, float]:
-    """``(alpha, beta)`` from FRD body velocities and attitude (paper definitions); NaN when not measured."""
-    if not is_finite(o.u, o.v, o.w):
-        return (math.nan, math.nan)
-    if o.u <= CRAB_MIN_SURGE:
-        return (0.0, 0.0)
-    from auvguide.vehicles.crab import crab_angles
-
-    return crab_angles(o.u, o.v, o.w, o.phi, o.theta)
+    """``(alpha, beta)`` of an odometry message (see :func:`auvguide.ros.frames.crab_from_body`)."""
+    return frames.crab_from_body(o.u, o.v, o.w, o.phi, o.theta)
 
 
 def oms_depth_target(z: float, theta_d: float, driver) -> float:
