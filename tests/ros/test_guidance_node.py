@@ -10,6 +10,7 @@ must converge.
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 import pytest
@@ -142,7 +143,10 @@ def test_gains_set_at_run_time_are_validated(tmp_path, nodes, test_node):
         req = SetParameters.Request(parameters=[Parameter(
             name=name, value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value))])
         fut = cli.call_async(req)
-        assert test_node.wait(lambda: fut.done(), timeout=20) or fut.done()
+        t_end = time.monotonic() + 20
+        while not fut.done():
+            assert time.monotonic() < t_end, "no answer from set_parameters"
+            time.sleep(0.01)
         return fut.result().results[0]
 
     bad = set_double("gains.Delta_h", -5.0)
