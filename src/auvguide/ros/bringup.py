@@ -93,7 +93,8 @@ def main(args) -> int:
         cargs += (["--guidance", args.guidance] if args.guidance else []) + (["--mode", args.mode] if args.mode else [])
         cargs += (["--lockstep"] if args.lockstep else []) + (["--dry-run"] if args.dry_run else [])
         comms = subprocess.Popen(py + cargs, env=child_env())
-        print(f"ros bringup: recording {len(rec.topics)} topics to {bag}; backseat log {log}", flush=True)
+        print(f"ros bringup: recording {len(rec.topics)} topics to {bag}; backseat log {log}; "
+              f"guidance pid {guidance.pid}, comms pid {comms.pid}", flush=True)
         forwarded = False
         while comms.poll() is None:
             ex.spin_once(timeout_sec=0.05)
