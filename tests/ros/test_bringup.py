@@ -102,3 +102,46 @@ def test_bringup_refuses_an_existing_bag_before_starting(tmp_path):
     assert r.returncode == 2, r.stdout + r.stderr
     assert r.stderr.strip().splitlines() == [f"auvguide: error: --bag: {bag} already exists (a bag is never written over)"]
     assert list(bag.iterdir()) == []
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+def test_bringup_stops_both_nodes_on_a_signal_and_keeps_a_whole_bag(tmp_path, sig):
+    import os
+    import re
+    import time
+
+    from auvguide.analysis.rosbag import load_bag
+
+    fs = Frontseat(tmp_path, "--lockstep")
+    bag, log = tmp_path / "b", tmp_path / "bslog"
+    out = open(tmp_path / "bringup.out", "w")
+    try:
+        mission = write_mission(tmp_path / "m.toml", law="alos", mode="oms", action='"surface"')
+        p = subprocess.Popen(PY + ["ros", "bringup", "--mission", str(mission), "--port", fs.url, "--bag", str(bag),
+                                   "--log", str(log), "--lockstep"], stdout=out, stderr=subprocess.STDOUT,
+                             env=child_env(tmp_path))
+        t_end = time.monotonic() + 120
+        while time.monotonic() < t_end:
+            if (log / "cycles.csv").exists() and (log / "cycles.csv").read_text().count(",active,") > 20:
+                break
+            assert p.poll() is None, (tmp_path / "bringup.out").read_text()
+            time.sleep(0.1)
+        p.send_signal(sig)
+        rc = p.wait(timeout=60)
+    finally:
+        out.close()
+        fs.stop()
+    text = (tmp_path / "bringup.out").read_text()
+    assert rc == 128 + sig, text
+    pids = [int(v) for v in re.search(r"guidance pid (\d+), comms pid (\d+)", text).groups()]
+    for pid in pids:  # both children ended (and were reaped)
+        with pytest.raises(ProcessLookupError):
+            os.kill(pid, 0)
+    assert f"ros guidance: stopped by signal {int(signal.SIGTERM)}" in text
+    run = load_run(log)
+    end = run.events_of("end")[-1]
+    assert end["status"] == "interrupted" and end["reason"] == signal.Signals(sig).name
+    b = load_bag(bag)
+    assert b.cycles["state"].iloc[-1] == "stopped" and b.events[-1]["status"] == "interrupted"
+    # every recorded cycle is in the backseat log (the bag was closed after the last one)
+    assert len(b.cycles) == len(run.cycles)
