@@ -1,8 +1,8 @@
 """NMEA-style framing shared by every Iver sentence (sans-IO: no file, socket or clock here).
 
 A sentence is ``$<body>*HH<CR><LF>`` where ``HH`` is the XOR of every byte strictly between ``$``
-and ``*``, written as two upper-case hex digits, zero padded (``shared/docs/iver-remote-helm.md``
-section 1.1; the unattributed ``uvc.py`` client gets the padding wrong with ``hex(x)[2:]``).
+and ``*``, written as two upper-case hex digits, zero padded (as Goby3's ``nmea_sentence.cpp`` writes it; a client that builds it with
+``hex(x)[2:]`` drops the leading zero below 0x10). See docs/backseat.md, "The protocol".
 
 Nothing in this module raises on bad input: :func:`unframe` returns a :class:`Garbage` value that
 names the reason, and :class:`LineSplitter` bounds the length of a line it buffers.
@@ -65,7 +65,8 @@ def unframe(line: bytes | str, *, require_checksum: bool = True) -> str | Garbag
     Accepts ``$body*HH`` with upper- or lower-case hex. With ``require_checksum=False`` a line
     without ``*HH`` is accepted as well (a wrong checksum is still rejected).
     """
-    raw = line.encode("latin-1", "replace") if isinstance(line, str) else bytes(line)
+    # a str is encoded as UTF-8, so any character beyond ASCII stays a non-ASCII byte (rejected)
+    raw = line.encode("utf-8", "surrogateescape") if isinstance(line, str) else bytes(line)
     data = raw.rstrip(b"\r\n")
     if not _printable_ascii(data):
         return Garbage("non_ascii", "byte outside printable ASCII", raw)
@@ -76,6 +77,8 @@ def unframe(line: bytes | str, *, require_checksum: bool = True) -> str | Garbag
     if star < 0:
         if require_checksum:
             return Garbage("truncated", "no '*HH' checksum", raw)
+        if "$" in text[1:]:  # two sentences merged by a lost CR LF: their fields would be shifted
+            return Garbage("truncated", "a second sentence start inside the line", raw)
         return text[1:]
     body, hh = text[1:star], text[star + 1 :]
     if len(hh) != 2 or any(c not in "0123456789abcdefABCDEF" for c in hh):
