@@ -17,8 +17,10 @@ diagnostics diagnostic_msgs/DiagnosticArray  y_e, z_e, x_e, alpha_hat, beta_hat,
                                              aux, k_active, psi_d, theta_d, law (one per step,
                                              ``odom_stamp_ns`` names the odometry it answered)
 status     diagnostic_msgs/DiagnosticArray   one row per driver cycle: tick, t, state, watchdog,
-                                             command sent (optional: without it every guidance
-                                             step is a row, ``t`` from the odometry stamps)
+                                             command sent, and the setpoints and diagnostics the
+                                             driver used (held ones included); optional: without
+                                             it every guidance step is a row, ``t`` from the
+                                             odometry stamps
 ========== ================================= ===================================================
 
 Rows: with ``status``, one per driver cycle (exactly the backseat log's ``cycles.csv`` rows), the
@@ -146,6 +148,8 @@ def load_bag(path, topic_map: dict | None = None) -> BackseatRun:
                 if st is not None and r.get("state") in ("active", "completed"):
                     r.update({k: st.get(k) for k in DIAG_FLOATS})
                     r["k_active"] = st.get("k_active")
+            # what the driver used this cycle (held setpoints included), when the status carries it
+            r.update({k: s[k] for k in (*DIAG_FLOATS, "k_active") if k in s})
             rows.append(r)
     else:
         t0 = min(steps) if steps else 0

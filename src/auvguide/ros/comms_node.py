@@ -44,7 +44,9 @@ from auvguide.ros.common import (
 DIAG_KEYS = ("x_e", "y_e", "z_e", "alpha_hat", "beta_hat", "Delta_h", "Delta_v", "aux")
 STATUS_KEYS = ("tick", "t", "odom_stamp_ns", "state", "watchdog", "watchdog_reason", "link_up", "fs_mode", "lat", "lon", "x", "y", "z",
                "psi", "theta", "nav_age", "att_age", "k_active", "cmd_mode", "cmd_heading", "cmd_depth", "cmd_speed",
-               "delta_r", "delta_s", "lines_in", "lines_out", "garbage")
+               "delta_r", "delta_s", "lines_in", "lines_out", "garbage",
+               # the setpoints the driver used this cycle (fresh or held) and their diagnostics
+               "psi_d", "theta_d", "x_e", "y_e", "z_e", "alpha_hat", "beta_hat", "Delta_h", "Delta_v", "aux")
 
 
 class CommsNode(Node):
