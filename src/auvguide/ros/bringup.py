@@ -21,6 +21,8 @@ from pathlib import Path
 
 from auvguide.core.errors import AuvguideError, ConfigError
 
+DISCOVERY_WAIT_S = 30.0
+"""The communication node waits up to this long (wall) for the guidance node and the recorder."""
 DRAIN_S = 0.5
 """Recording continues this long (wall) after the communication node exits."""
 
@@ -92,6 +94,8 @@ def main(args) -> int:
                  "--log", str(log), "--time-scale", repr(args.time_scale), "--reconnect-s", repr(args.reconnect_s)]
         cargs += (["--guidance", args.guidance] if args.guidance else []) + (["--mode", args.mode] if args.mode else [])
         cargs += (["--lockstep"] if args.lockstep else []) + (["--dry-run"] if args.dry_run else [])
+        # the recorder must be matched on every topic before the first cycle, or its start is lost
+        cargs += ["--ros-args", "-p", "expect_recorder:=true", "-p", f"discovery_wait_s:={DISCOVERY_WAIT_S!r}"]
         comms = subprocess.Popen(py + cargs, env=child_env())
         print(f"ros bringup: recording {len(rec.topics)} topics to {bag}; backseat log {log}; "
               f"guidance pid {guidance.pid}, comms pid {comms.pid}", flush=True)

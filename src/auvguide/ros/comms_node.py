@@ -64,6 +64,9 @@ class CommsNode(Node):
                                             "guidance_timeout_s", lo=period, hi=3600.0)
         self.discovery_wait_s = self._num(self.declare_parameter("discovery_wait_s", 5.0, dyn).value,
                                           "discovery_wait_s", lo=0.0, hi=600.0)
+        self.expect_recorder = self.declare_parameter("expect_recorder", False, dyn).value
+        if not isinstance(self.expect_recorder, bool):
+            raise ConfigError("expect_recorder", f"must be true or false, got {self.expect_recorder!r}")
         self.pub_odom = self.create_publisher(Odometry, TOPIC_ODOMETRY, QOS)
         self.pub_status = self.create_publisher(DiagnosticArray, TOPIC_STATUS, QOS)
         self.cond = threading.Condition()
@@ -76,9 +79,13 @@ class CommsNode(Node):
 
     def graph_ready(self) -> bool:
         """The guidance node subscribes ``odometry``, publishes the four setpoints, and its
-        diagnostics have reached this node."""
-        return (self.pub_odom.get_subscription_count() > 0 and self.count["diag_any"] > 0
-                and all(self.count_publishers(t) > 0 for t in SETPOINT_TOPICS))
+        diagnostics have reached this node; with ``expect_recorder``, a recorder subscribes every topic too."""
+        ok = (self.pub_odom.get_subscription_count() > 0 and self.count["diag_any"] > 0
+              and all(self.count_publishers(t) > 0 for t in SETPOINT_TOPICS))
+        if ok and self.expect_recorder:
+            ok = (self.pub_odom.get_subscription_count() >= 2 and self.pub_status.get_subscription_count() >= 1
+                  and all(self.count_subscribers(t) >= 2 for t in (*SETPOINT_TOPICS, TOPIC_DIAGNOSTICS)))
+        return ok
 
     @staticmethod
     def _num(v, name: str, lo: float, hi: float) -> float:
@@ -283,6 +290,8 @@ def main(args) -> int:
         t_end = time.monotonic() + node.discovery_wait_s
         while not node.graph_ready() and time.monotonic() < t_end and not stop.event.is_set():
             time.sleep(0.02)  # the guidance node is up both ways (the watchdog covers one that never comes)
+        if not node.graph_ready():
+            node.get_logger().warning(f"graph not complete after {node.discovery_wait_s:g} s: starting anyway")
         if stop.signum is not None:
             driver.request_stop(signal.Signals(stop.signum).name)
         print(f"ros comms: ready ({args.port}, {mission.driver.rate_hz:g} Hz, reply timeout "
