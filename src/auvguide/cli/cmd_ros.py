@@ -84,8 +84,20 @@ def _check_comms(args, need_log: bool = True) -> None:
     for name in names:
         if not getattr(args, name):
             raise ConfigError(f"--{name}", "is required (see auvguide ros --help)")
-    if not (args.time_scale > 0):
-        raise ConfigError("--time-scale", "must be > 0")
+    import math
+
+    from auvguide.backseat.transport import check_url
+
+    why = check_url(args.port)
+    if why is not None:
+        raise ConfigError("--port", why)
+    for name in ("time_scale", "reconnect_s"):
+        v = getattr(args, name)
+        if not (math.isfinite(v) and v > 0):
+            raise ConfigError(f"--{name.replace('_', '-')}", f"must be finite and > 0, got {v!r}")
+    from auvguide.backseat.mission import load_mission
+
+    load_mission(args.mission).make_law(args.guidance)  # a bad mission or law: exit 2 before anything starts
 
 
 def run_comms(args) -> int:
