@@ -155,3 +155,55 @@ def test_gains_set_at_run_time_are_validated(tmp_path, nodes, test_node):
     assert not ro.successful and "read-only" in ro.reason
     good = set_double("gains.Delta_h", 40.0)
     assert good.successful, good.reason
+
+
+def test_timer_trigger_steps_at_the_mission_rate_with_the_newest_odometry(tmp_path, nodes, test_node):
+    """``trigger = timer``: the node steps on its own 5 Hz timer; each step used the newest odometry
+    (named in its diagnostics) and equals the library's law fed that sequence."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from nav_msgs.msg import Odometry
+    from std_msgs.msg import Float64
+
+    from auvguide.backseat.mission import load_mission
+    from auvguide.core.angles import wrap_scalar
+    from auvguide.guidance.runner import GuidanceRunner
+    from auvguide.ros import frames
+    from auvguide.ros.common import odometry_msg
+    from auvguide.ros.guidance_node import diag_values
+
+    path = tmp_path / "m.toml"
+    path.write_text(mission_text([(0.0, 0.0, 5.0), (600.0, 0.0, 5.0)], law="alos"))
+    g = nodes("guidance", "guidance", "--mission", str(path), "--ros-args", "-p", "trigger:=timer")
+    g.wait_for("ros guidance: ready")
+    test_node.subscribe("guidance/heading", Float64)
+    test_node.subscribe("guidance/diagnostics", DiagnosticArray)
+    pub = test_node.publisher("odometry", Odometry)
+    test_node.wait_matched(pub)
+    poses = {}
+    t_end = time.monotonic() + 4.0
+    k = 0
+    while time.monotonic() < t_end:  # odometry at ~20 Hz: faster than the node's 5 Hz loop
+        k += 1
+        stamp = 10_000 + k
+        poses[stamp] = (0.3 * k * 0.05, 8.0 - 0.01 * k, 1.0)
+        pub.publish(odometry_msg(stamp, *poses[stamp], 0.0, 0.0, 0.0, 1.5, 0.0, 0.0))
+        time.sleep(0.05)
+    time.sleep(0.5)
+    with test_node.cond:
+        diags = [diag_values(m) for _, m in test_node.received["guidance/diagnostics"]]
+        headings = [m.data for _, m in test_node.received["guidance/heading"]]
+    steps = [d for d in diags if "psi_d" in d]
+    # 4 s of a 5 Hz timer: about 20 steps (wide bounds: a loaded machine delays timers, never adds)
+    assert 10 <= len(steps) <= 22, len(steps)
+    assert len(headings) == len(steps)
+    assert [d["step"] for d in steps] == list(range(1, len(steps) + 1))
+    used = [int(d["odom_stamp_ns"]) for d in steps]
+    # 20 Hz in, 5 Hz out: a newer odometry each step while it comes (the last one is reused after it stops)
+    assert used == sorted(used) and len(set(used)) >= len(used) - 3
+    mission = load_mission(path)
+    law, params = mission.make_law("alos")
+    ref = GuidanceRunner(law, mission.waypoints_ned(), mission.make_policy(), params=params)
+    for d, h in zip(steps, headings):
+        out = ref.update(poses[int(d["odom_stamp_ns"])], 0.2)
+        assert abs(wrap_scalar(h - frames.yaw_enu_from_ned(out.command.psi_d))) < 1e-9
+        assert abs(d["y_e"] - out.diagnostics.y_e) < 1e-9 and abs(d["beta_hat"] - out.diagnostics.beta_hat) < 1e-12
