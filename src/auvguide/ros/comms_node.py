@@ -24,6 +24,7 @@ from __future__ import annotations
 import math
 import threading
 import time
+from pathlib import Path
 from types import SimpleNamespace
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -282,7 +283,16 @@ def main(args) -> int:
                 "waypoints_ned": mission.waypoints_ned().tolist(), "time_scale": args.time_scale,
                 "lockstep": args.lockstep, "dry_run": args.dry_run, "setpoint_source": "ros",
                 "reply_timeout_s": node.reply_timeout_s, "guidance_timeout_s": node.guidance_timeout_s}
-        log = PublishingRunLog(args.log, fsync=mission.fsync, meta=meta, node=node, source=source)
+        from auvguide.backseat.logs import LogBusyError
+
+        try:
+            log = PublishingRunLog(args.log, fsync=mission.fsync, meta=meta, node=node, source=source)
+        except LogBusyError as exc:
+            raise ConfigError("--log", str(exc).split("] ", 1)[-1]) from None
+        except FileExistsError as exc:
+            raise ConfigError("--log", f"{args.log} already holds a run ({Path(exc.filename).name})") from None
+        except OSError as exc:
+            raise ConfigError("--log", f"cannot write in {args.log}: {exc.strerror or exc}") from None
         link = Link(args.port, baudrate=args.baud, reconnect_interval_s=args.reconnect_s)
         driver = BackseatDriver(mission, link, log, mode=args.mode, dry_run=args.dry_run, time_scale=args.time_scale,
                                 lockstep=args.lockstep, setpoint_source=source)
