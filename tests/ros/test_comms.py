@@ -130,7 +130,9 @@ def test_cut_link_trips_nav_timeout_and_the_frontseat_takes_over(tmp_path, nodes
     assert trip["reason"] == "nav_timeout" and trip["action"] == "handback"
     cyc = run.cycles
     last_nav_tick = int(cyc.loc[cyc["nav_age"] == 0.0, "tick"].max())
-    assert (trip["tick"] - last_nav_tick) * 0.2 == pytest.approx(2.2)
+    # the watchdog acted within one 0.2 s tick of the 2.0 s limit (whether the last $OSI of the cut
+    # link was ingested on its tick or the next one depends on where the cut fell in the lockstep)
+    assert 2.0 - 1e-9 <= (trip["tick"] - last_nav_tick) * 0.2 <= 2.2 + 1e-9
     raw = [l.split("\t") for l in (tmp_path / "bs" / "raw.log").read_text().splitlines()]
     assert not [r for r in raw if int(r[1]) >= trip["tick"] and r[2] == ">" and r[3].startswith(("$OMS", "$OMP"))]
     fs.stop()
