@@ -87,9 +87,11 @@ def main(args) -> int:
             if guidance.poll() is not None:
                 raise AuvguideError(f"the guidance node exited with {guidance.returncode} before it was ready")
             if stop.event.is_set():
-                raise AuvguideError("interrupted while starting the guidance node")
+                break
             if time.monotonic() > t_end:
                 raise AuvguideError("the guidance node did not start within 120 s")
+        if stop.event.is_set():  # a signal while starting: nothing commanded yet, stop here
+            return 128 + stop.signum
         cargs = ["comms", "--port", args.port, "--baud", str(args.baud), "--mission", str(args.mission),
                  "--log", str(log), "--time-scale", repr(args.time_scale), "--reconnect-s", repr(args.reconnect_s)]
         cargs += (["--guidance", args.guidance] if args.guidance else []) + (["--mode", args.mode] if args.mode else [])
