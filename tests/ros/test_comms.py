@@ -135,6 +135,11 @@ def test_cut_link_trips_nav_timeout_and_the_frontseat_takes_over(tmp_path, nodes
     assert 2.0 - 1e-9 <= (trip["tick"] - last_nav_tick) * 0.2 <= 2.2 + 1e-9
     raw = [l.split("\t") for l in (tmp_path / "bs" / "raw.log").read_text().splitlines()]
     assert not [r for r in raw if int(r[1]) >= trip["tick"] and r[2] == ">" and r[3].startswith(("$OMS", "$OMP"))]
+    # the simulated frontseat runs on (time scale 20, possibly lagging on a loaded machine) until its
+    # last command has expired
+    t_end = time.monotonic() + 60
+    while not [e for e in _fs_events(fs) if e["event"] == "command_expired"] and time.monotonic() < t_end:
+        time.sleep(0.1)
     fs.stop()
     ev = _fs_events(fs)
     cut = [e for e in ev if e["event"] == "link_cut"][0]
