@@ -72,10 +72,21 @@ def test_commands_equal_the_library_law_and_errors_converge(tmp_path, nodes, tes
         stamp = 1_000_000 + k
         n0 = {t: len(test_node.received[t]) for t in topics}
         pub.publish(odometry_msg(stamp, x, y, z, 0.0, theta, psi, u, v, w))
-        ok = test_node.wait(lambda: all(len(test_node.received[t]) > n0[t] for t in topics), timeout=10.0)
+        def answer():
+            # the step's diagnostics (the node's timer also publishes "waiting" diagnostics without a stamp)
+            if not all(len(test_node.received[t]) > n0[t] for t in SETPOINT_TOPICS):
+                return None
+            for _, m in test_node.received[TOPIC_DIAGNOSTICS][n0[TOPIC_DIAGNOSTICS]:]:
+                dv = diag_values(m)
+                if dv.get("odom_stamp_ns") == stamp:
+                    return dv
+            return None
+
+        ok = test_node.wait(lambda: answer() is not None, timeout=10.0)
         assert ok, f"no complete answer to odometry {k}"
-        got = {t: test_node.received[t][n0[t]][1] for t in topics}
-        d = diag_values(got[TOPIC_DIAGNOSTICS])
+        got = {t: test_node.received[t][n0[t]][1] for t in SETPOINT_TOPICS}
+        d = answer()
+        assert all(len(test_node.received[t]) == n0[t] + 1 for t in SETPOINT_TOPICS)  # one command per odometry
         assert d["odom_stamp_ns"] == stamp and d["watchdog"] == "ok", d
         # the library's law on the same inputs
         crab = crab_angles(u, v, w, 0.0, theta) if ref_law.needs_crab else None
