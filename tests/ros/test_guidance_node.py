@@ -201,11 +201,15 @@ def test_timer_trigger_steps_at_the_mission_rate_with_the_newest_odometry(tmp_pa
         time.sleep(0.05)
     time.sleep(0.5)
     with test_node.cond:
-        diags = [diag_values(m) for _, m in test_node.received["guidance/diagnostics"]]
+        diags = [(t, diag_values(m)) for t, m in test_node.received["guidance/diagnostics"]]
         headings = [m.data for _, m in test_node.received["guidance/heading"]]
-    steps = [d for d in diags if "psi_d" in d]
-    # 4 s of a 5 Hz timer: about 20 steps (wide bounds: a loaded machine delays timers, never adds)
-    assert 10 <= len(steps) <= 22, len(steps)
+    steps = [d for _, d in diags if "psi_d" in d]
+    t_steps = [t for t, d in diags if "psi_d" in d]
+    # 4 s of odometry: about 20 steps of the 5 Hz timer; their mean interval is the period (wide
+    # bounds for a loaded machine, which delays timer callbacks)
+    assert len(steps) >= 10, len(steps)
+    mean_interval = (t_steps[-1] - t_steps[0]) * 1e-9 / (len(steps) - 1)
+    assert 0.18 <= mean_interval <= 0.40, mean_interval
     assert len(headings) == len(steps)
     assert [d["step"] for d in steps] == list(range(1, len(steps) + 1))
     used = [int(d["odom_stamp_ns"]) for d in steps]
