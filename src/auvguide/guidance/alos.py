@@ -34,7 +34,7 @@ from dataclasses import dataclass
 from auvguide.core.angles import wrap_scalar
 from auvguide.core.errors import ConfigError, require_positive
 from auvguide.core.jit import njit
-from auvguide.guidance.base import GuidanceLaw, params_to_kernel, register
+from auvguide.guidance.base import GuidanceLaw, check_hold_fields, params_to_kernel, register
 from auvguide.guidance.los import clamp_pitch
 from auvguide.guidance.projection import projection_kernel
 from auvguide.paths.segment import track_errors_kernel
@@ -60,6 +60,12 @@ class ALOSParams:
     per-step increments larger than epsilon the smooth projection acts like the freeze."""
     mss_projection: bool = False
     """If True, MSS's projection (c = 1: the estimate freezes once |hat| > M_theta); else the paper's."""
+    freeze_unreliable: bool = False
+    """Fault tolerance (off = the paper): hold the estimates while the position is flagged unreliable
+    (``step(..., nav_reliable=False)``; :func:`auvguide.guidance.base.apply_hold`)."""
+    freeze_saturated: bool = False
+    """Fault tolerance (off = the paper): no adaptation in a plane whose actuator or commanded pitch is
+    at its limit (``step(..., saturated=(horizontal, vertical))``)."""
 
     def __post_init__(self):
         for name in ("Delta_h", "Delta_v", "M_theta", "epsilon"):
@@ -71,6 +77,7 @@ class ALOSParams:
         object.__setattr__(self, "mss_projection", bool(self.mss_projection))
         if self.M_theta >= 0.5 * math.pi:
             raise ConfigError("M_theta", f"must be < pi/2 rad, got {self.M_theta!r}")
+        check_hold_fields(self)
         object.__setattr__(self, "_kernel", params_to_kernel(self))
 
     def to_kernel(self):

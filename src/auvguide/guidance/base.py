@@ -16,7 +16,14 @@ Contract of a guidance law (checked for every registered law by ``tests/guidance
    used (``Delta_h, Delta_v``, m). ``aux`` is law-specific (documented on the law).
 6. Laws with ``needs_crab = True`` (FxTLOS) read ``crab = (alpha, beta)`` (rad) and raise ConfigError
    when it is missing.
-7. ``law.kernel`` is the compiled step with the signature
+7. Fault tolerance (optional, off by default): ``step(..., nav_reliable=False)`` or
+   ``saturated=(horizontal, vertical)`` *hold* the law's estimates and integrators exactly (the next
+   state equals the current one in the held plane) when the law's params enable it
+   (``freeze_unreliable``, ``freeze_saturated``; see :func:`apply_hold`). The command of the call is
+   unchanged (it uses the pre-update state anyway); only the adaptation is stopped. The compiled
+   kernels do not see these inputs: the hold is applied after the kernel, so the closed-loop
+   simulator's compiled path (always "reliable", never held) is untouched.
+8. ``law.kernel`` is the compiled step with the signature
 
        kernel(p, s, seg, pos, crab, dt, s_next, diag) -> (psi_d, theta_d)
 
@@ -104,8 +111,13 @@ class GuidanceLaw:
         init = getattr(params, "initial_state", None)
         return init() if callable(init) else GuidanceState()
 
-    def step(self, params, state: GuidanceState, segment: Segment, p_ned, dt: float, crab=None):
-        """Pure step: ``(GuidanceCommand, Diagnostics, next_state)``. See the module contract."""
+    def step(self, params, state: GuidanceState, segment: Segment, p_ned, dt: float, crab=None,
+             nav_reliable: bool = True, saturated=(False, False)):
+        """Pure step: ``(GuidanceCommand, Diagnostics, next_state)``. See the module contract.
+
+        ``nav_reliable`` (False: the position is known to be unreliable) and ``saturated =
+        (horizontal, vertical)`` (a fin or the commanded pitch at its limit in that plane) only act
+        when the params enable the hold (contract item 7)."""
         if not isinstance(params, self.params_type):
             raise ConfigError("params", f"{self.name} expects {self.params_type.__name__}, got {type(params).__name__}")
         if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
@@ -134,16 +146,60 @@ class GuidanceLaw:
         psi_d, theta_d = self.kernel(
             params.to_kernel(), state.to_kernel(), segment.to_kernel(), pos, crab_arr, float(dt), s_next, diag
         )
-        return (
-            GuidanceCommand(float(psi_d), float(theta_d)),
-            Diagnostics._make(diag.tolist()),
-            GuidanceState._make(s_next.tolist()),
-        )
+        nxt = GuidanceState._make(s_next.tolist())
+        if not nav_reliable or saturated[0] or saturated[1]:
+            nxt = apply_hold(params, state, nxt, nav_reliable, saturated)
+        return GuidanceCommand(float(psi_d), float(theta_d)), Diagnostics._make(diag.tolist()), nxt
+
+
+HOLD_FIELDS = ("freeze_unreliable", "freeze_saturated")
+"""Params fields of the fault-tolerant hold (not part of any kernel layout)."""
+
+# state entries of each plane: horizontal beta_hat, y_int; vertical alpha_hat, z_int
+_H_IDX = (1, 2)
+_V_IDX = (0, 3)
+
+
+def apply_hold(params, state: GuidanceState, next_state: GuidanceState, nav_reliable: bool = True,
+               saturated=(False, False)) -> GuidanceState:
+    """The fault-tolerant hold (contract item 7): ``next_state`` with the held entries of ``state``.
+
+    * ``params.freeze_unreliable`` and not ``nav_reliable``: both planes held (the position feeds
+      both the cross-track and the vertical-track error; depth comes from the pressure sensor, but
+      the along-track position and the active leg do not);
+    * ``params.freeze_saturated`` and ``saturated[0]`` (rudder at its limit): the horizontal estimate
+      ``beta_hat`` / integrator ``y_int`` held; ``saturated[1]`` (stern plane or commanded pitch at
+      its limit): ``alpha_hat`` / ``z_int`` held. An integrator that keeps integrating while the
+      actuator cannot follow winds up (classic anti-windup by conditional integration).
+
+    Params without these fields (non-adaptive laws) are never held."""
+    unrel = bool(getattr(params, "freeze_unreliable", False)) and not nav_reliable
+    sat = bool(getattr(params, "freeze_saturated", False))
+    hold_h = unrel or (sat and bool(saturated[0]))
+    hold_v = unrel or (sat and bool(saturated[1]))
+    if not (hold_h or hold_v):
+        return next_state
+    out = list(next_state)
+    for i in (_H_IDX if hold_h else ()) + (_V_IDX if hold_v else ()):
+        out[i] = state[i]
+    return GuidanceState._make(out)
+
+
+def check_hold_fields(params) -> None:
+    """Validate the hold options of a params object (bools; ConfigError naming the field)."""
+    for name in HOLD_FIELDS:
+        if hasattr(params, name):
+            v = getattr(params, name)
+            if isinstance(v, (bool, np.bool_)) or (isinstance(v, int) and v in (0, 1)):
+                object.__setattr__(params, name, bool(v))
+            else:
+                raise ConfigError(name, f"must be a bool, got {v!r}")
 
 
 def params_to_kernel(params) -> np.ndarray:
-    """Default ``to_kernel``: the dataclass fields in declaration order as float64."""
-    return np.array([float(getattr(params, f.name)) for f in fields(params)], dtype=float)
+    """Default ``to_kernel``: the dataclass fields in declaration order as float64 (hold options excluded)."""
+    return np.array([float(getattr(params, f.name)) for f in fields(params) if f.name not in HOLD_FIELDS],
+                    dtype=float)
 
 
 _REGISTRY: dict[str, GuidanceLaw] = {}

@@ -61,7 +61,7 @@ import numpy as np
 from auvguide.core.angles import wrap_scalar
 from auvguide.core.errors import ConfigError
 from auvguide.core.jit import njit
-from auvguide.guidance.base import GuidanceLaw, GuidanceState, register
+from auvguide.guidance.base import GuidanceLaw, GuidanceState, check_hold_fields, register
 from auvguide.guidance.projection import projection_kernel
 from auvguide.paths.segment import track_errors_kernel
 
@@ -286,6 +286,10 @@ class AFxTLOSParams:
             Not given by the paper; default 1 deg (see the module docstring).
         alpha_hat0: initial estimate ``alpha_hat(0)`` (rad), ``|alpha_hat0| <= M_alpha``. Default 0.
         beta_hat0: initial estimate ``beta_hat(0)`` (rad), ``|beta_hat0| <= M_beta``. Default 0.
+        freeze_unreliable: fault tolerance (default False = the paper): hold ``alpha_hat``/``beta_hat``
+            while the position is flagged unreliable (``step(..., nav_reliable=False)``).
+        freeze_saturated: fault tolerance (default False): no adaptation in a plane whose actuator or
+            commanded pitch is at its limit (``step(..., saturated=(horizontal, vertical))``).
     """
 
     Delta_h: float = 20.0
@@ -300,6 +304,8 @@ class AFxTLOSParams:
     epsilon: float = 1.0 * DEG
     alpha_hat0: float = 0.0
     beta_hat0: float = 0.0
+    freeze_unreliable: bool = False
+    freeze_saturated: bool = False
 
     def __post_init__(self):
         _positive(self, "Delta_h", "Delta_v", "k1", "k2")
@@ -308,6 +314,7 @@ class AFxTLOSParams:
         _positive(self, "M_alpha", "M_beta", "epsilon")
         _finite(self, "alpha_hat0", "beta_hat0")
         _check_bounds(self)
+        check_hold_fields(self)
 
     def to_kernel(self) -> np.ndarray:
         """``[Delta_h, Delta_v, k1, k2, mu, gamma_h, gamma_v, M_alpha, M_beta, epsilon]``."""
@@ -332,7 +339,8 @@ class TVLDAFxTLOSParams:
         Delta_v_min: ``Delta_{v,min}`` (m). Default 10.
         k_Delta_y: ``k_{Delta_y}`` (1/m^2), decay rate in ``exp(-k_Delta_y Y_e^2)``. Default 1.
         k_Delta_z: ``k_{Delta_z}`` (1/m^2), decay rate in ``exp(-k_Delta_z Z_e^2)``. Default 1.
-        k1, k2, mu, gamma_h, gamma_v, M_alpha, M_beta, epsilon, alpha_hat0, beta_hat0: as
+        k1, k2, mu, gamma_h, gamma_v, M_alpha, M_beta, epsilon, alpha_hat0, beta_hat0,
+            freeze_unreliable, freeze_saturated: as
             :class:`AFxTLOSParams` (same defaults).
     """
 
@@ -352,6 +360,8 @@ class TVLDAFxTLOSParams:
     epsilon: float = 1.0 * DEG
     alpha_hat0: float = 0.0
     beta_hat0: float = 0.0
+    freeze_unreliable: bool = False
+    freeze_saturated: bool = False
 
     def __post_init__(self):
         _positive(self, "Delta_h_max", "Delta_h_min", "Delta_v_max", "Delta_v_min", "k1", "k2")
@@ -368,6 +378,7 @@ class TVLDAFxTLOSParams:
         _positive(self, "M_alpha", "M_beta", "epsilon")
         _finite(self, "alpha_hat0", "beta_hat0")
         _check_bounds(self)
+        check_hold_fields(self)
 
     def to_kernel(self) -> np.ndarray:
         """``[Delta_h_max, Delta_h_min, Delta_v_max, Delta_v_min, k_Delta_y, k_Delta_z, k1, k2, mu,

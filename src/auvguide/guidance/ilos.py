@@ -34,7 +34,7 @@ from dataclasses import dataclass
 from auvguide.core.angles import wrap_scalar
 from auvguide.core.errors import require_positive
 from auvguide.core.jit import njit
-from auvguide.guidance.base import GuidanceLaw, params_to_kernel, register
+from auvguide.guidance.base import GuidanceLaw, check_hold_fields, params_to_kernel, register
 from auvguide.guidance.los import clamp_pitch
 from auvguide.paths.segment import track_errors_kernel
 
@@ -51,10 +51,17 @@ class ILOSParams:
     """``kappa_h`` (m/s, > 0): horizontal integral gain, psi_d = pi_h - atan(K_p (y_e + kappa_h y_int))."""
     kappa_v: float = 0.5
     """``kappa_v`` (m/s, > 0): vertical integral gain, theta_d = pi_v + atan(K_v (z_e + kappa_v z_int))."""
+    freeze_unreliable: bool = False
+    """Fault tolerance (off = the paper): hold the integrators while the position is flagged unreliable
+    (``step(..., nav_reliable=False)``; :func:`auvguide.guidance.base.apply_hold`)."""
+    freeze_saturated: bool = False
+    """Fault tolerance (off = the paper): no integration in a plane whose actuator or commanded pitch is
+    at its limit (``step(..., saturated=(horizontal, vertical))``)."""
 
     def __post_init__(self):
         for name in ("Delta_h", "Delta_v", "kappa_h", "kappa_v"):
             object.__setattr__(self, name, require_positive(name, getattr(self, name)))
+        check_hold_fields(self)
         object.__setattr__(self, "_kernel", params_to_kernel(self))
 
     def to_kernel(self):

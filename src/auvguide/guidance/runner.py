@@ -95,14 +95,17 @@ class GuidanceRunner:
         self._state = self._initial_state if state is None else state
         self._switch_state = self.switcher.initial_state()
 
-    def update(self, p_ned, dt: float, crab=None) -> RunnerOutput:
+    def update(self, p_ned, dt: float, crab=None, nav_reliable: bool = True, saturated=(False, False)) -> RunnerOutput:
         """One guidance sample at NED position ``p_ned`` (m) with step ``dt`` (s).
 
         ``crab = (alpha, beta)`` (rad, body-relative crab angles) for laws that need them.
+        ``nav_reliable``/``saturated = (horizontal, vertical)``: the fault-tolerant hold inputs
+        (:func:`auvguide.guidance.base.apply_hold`; they act only if the params enable the hold).
         Returns ``(command, diagnostics, k_active, completed)``.
         """
         seg, k, completed, sw_next = self.switcher.update(self._switch_state, p_ned)
-        command, diag, next_state = self.law.step(self.params, self._state, seg, p_ned, dt, crab=crab)
+        command, diag, next_state = self.law.step(self.params, self._state, seg, p_ned, dt, crab=crab,
+                                                  nav_reliable=nav_reliable, saturated=saturated)
         # commit only after both succeeded, so a bad input leaves the runner unchanged
         self._switch_state = sw_next
         self._state = next_state
