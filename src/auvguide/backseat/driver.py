@@ -142,6 +142,16 @@ class BackseatDriver:
         self._out: list[bytes] = []
         self._acked = False
         self._warmed = False
+        # navigation filter hook (docs/navigation.md): on when the mission's [navigation] filter = true
+        nc = getattr(mission, "navigation", None)
+        self.aiding = None
+        if nc is not None and nc.filter:
+            from auvguide.navigation.aiding import NavAiding
+
+            self.aiding = NavAiding(nc.params, self.dt)
+        self._gps_tick = -1
+        self._nav_reliable = True
+        self._sat = (False, False)
         if self.mode == "omp":
             from auvguide.control import HeadingPIDParams, HeadingState, PitchPIDParams, PitchPIDState
 
@@ -367,6 +377,8 @@ class BackseatDriver:
                 sol = self.nav.solution(self.frame, k, self.dt)
                 row: dict = {"tick": k, "t": k * self.dt, "t_wall": time.time(), "wake_late": late,
                              "link_up": self.link.connected}
+                if sol is not None and self.aiding is not None:
+                    sol = self._aid(sol, row)
                 if sol is not None:
                     row.update({f: getattr(sol, f) for f in ("lat", "lon", "x", "y", "z", "phi", "theta", "psi", "U",
                                                              "u", "v", "w", "alpha", "beta", "nav_age", "att_age",
@@ -461,6 +473,25 @@ class BackseatDriver:
         elif act == "stop":
             self._send(OMSTOP(0), motion=True)
 
+    def _aid(self, sol: NavSolution, row: dict) -> NavSolution:
+        """The navigation filter hook: the position through :class:`auvguide.navigation.aiding.NavAiding`."""
+        import dataclasses
+
+        g, gps = self.nav.gps, None
+        if g is not None and self.nav.gps_tick > self._gps_tick and g.status == "A" and g.lat_deg is not None:
+            self._gps_tick = self.nav.gps_tick
+            gps = self.frame.to_ne(g.lat_deg, g.lon_deg)
+        a = self.aiding.step((sol.x, sol.y), (sol.u, sol.v, sol.w), (sol.phi, sol.theta, sol.psi), gps)
+        self._nav_reliable = a.quality.reliable
+        row.update({"x_raw": sol.x, "y_raw": sol.y, "nav_reliable": int(a.quality.reliable),
+                    "nav_reason": a.quality.reason, "nav_sigma": a.quality.sigma_m, "nav_offset": a.quality.offset_m})
+        if a.fix is not None:
+            row.update({"gps_fix": "accepted" if a.fix.accepted else "rejected", "gps_nis": a.fix.nis})
+            if not a.fix.accepted:
+                self.log.event(self._tick, self._tick * self.dt, "gps_rejected", nis=a.fix.nis,
+                               innovation=list(a.fix.innovation))
+        return dataclasses.replace(sol, x=a.x, y=a.y)
+
     def _guidance_cycle(self, sol: NavSolution) -> dict:
         crab = None
         if self.law.needs_crab:
@@ -469,7 +500,8 @@ class BackseatDriver:
                 return {}
             crab = (sol.alpha, sol.beta)
         try:
-            out = self.runner.update(sol.p_ned, self.dt, crab=crab)
+            out = self.runner.update(sol.p_ned, self.dt, crab=crab, nav_reliable=self._nav_reliable,
+                                     saturated=self._sat)
         except Exception as exc:  # noqa: BLE001 - any failure of the law is a watchdog event
             self._trip("guidance_failed", f"{type(exc).__name__}: {exc}")
             return {}
@@ -482,6 +514,12 @@ class BackseatDriver:
         row.update(out.diagnostics._asdict())
         if not self.runner.completed:
             row.update(self._oms(sol, psi_d, theta_d) if self.mode == "oms" else self._omp(sol, psi_d, theta_d))
+        # actuator limits seen this cycle: the next adaptation step holds in that plane (freeze_saturated)
+        lim = self.m.omp.fin_max * (1.0 - 1e-9)
+        sat_h = self.mode == "omp" and abs(row.get("delta_r", 0.0)) >= lim
+        sat_v = abs(theta_d) >= self.m.driver.max_pitch or (self.mode == "omp" and abs(row.get("delta_s", 0.0)) >= lim)
+        self._sat = (bool(sat_h), bool(sat_v))
+        row.update({"sat_h": int(sat_h), "sat_v": int(sat_v)})
         return row
 
 

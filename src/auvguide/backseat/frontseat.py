@@ -159,6 +159,7 @@ class FrontseatConfig:
     omp: OmpConfig = field(default_factory=OmpConfig)
     faults: FaultSpec = field(default_factory=FaultSpec)
     duration_s: float = math.inf
+    sensors: object = None  # auvguide.navigation.sensors.SensorSpec: sensor models (docs/navigation.md); None = exact
 
     def __post_init__(self):
         for f in ("osi_every", "compass_every", "dvl_every", "gps_every", "opi_every", "log_every", "steps_per_osd"):
@@ -230,6 +231,53 @@ class FrontseatSim:
             self._ev = open(self.log_dir / "frontseat_events.jsonl", "w", encoding="utf-8")
         self.delta_r = 0.0
         self.delta_s = 0.0
+        self._init_sensors()
+
+    # -- sensor models (auvguide.navigation.sensors; only with cfg.sensors) ---------------------
+    def _init_sensors(self) -> None:
+        """Sensor models on: $DVL/$C/$OSI depth carry the modelled errors, the frontseat's own dead
+        reckoning integrates the *measured* velocities (so its drift is what the sensors make it, plus
+        the ``dr_drift`` fault, which enters as a velocity error the DVL reports too), and $GPRMC at
+        the surface carries GPS noise and latency."""
+        from collections import deque
+
+        self.sens = None
+        if self.cfg.sensors is None:
+            return
+        from auvguide.navigation.sensors import SensorSuite
+
+        self.sens = SensorSuite(self.cfg.sensors, self.cfg.faults.seed)
+        self.meas_att = (0.0, 0.0, self.cfg.psi0)
+        self.meas_nu = (0.0, 0.0, 0.0)
+        self.meas_depth = 0.0
+        self.gps_noise = np.zeros(2)
+        self._p_prev = np.zeros(2)
+        self._gps_hist: deque = deque(maxlen=max(1, int(round(self.cfg.sensors.gps.delay_s / self.cfg.h))) + 1)
+
+    def _sense(self) -> None:
+        """Sample the sensors (every DVL period) and integrate the frontseat's dead reckoning (every step)."""
+        from auvguide.core.rotations import Rzyx
+
+        c, x, f = self.cfg, self.x, self.cfg.faults
+        if self.step_n % c.dvl_every == 0:
+            a = math.radians(f.dr_dir_deg)
+            drift = f.dr_drift * np.array([math.cos(a), math.sin(a), 0.0])
+            nu_seen = x[0:3] + Rzyx(x[9], x[10], x[11]).T @ drift
+            m = self.sens.dvl(nu_seen, c.bottom_depth - x[8], c.dvl_every * c.h)
+            self.meas_nu = m  # None: no bottom lock (the frontseat holds its last velocity)
+            if m is not None:
+                self._nu_last = m
+            self.meas_att = self.sens.attitude(x[9], x[10], x[11])
+            self.meas_depth = self.sens.depth(x[8])
+        if self.step_n % c.gps_every == 0:
+            self.gps_noise = self.sens.gps_noise()
+        p = x[6:8].copy()
+        v_true = (p - self._p_prev) / c.h
+        self._p_prev = p
+        if x[8] > 0.5:
+            nu = getattr(self, "_nu_last", (0.0, 0.0, 0.0))
+            v_meas = Rzyx(*self.meas_att) @ np.asarray(nu)
+            self.e_dr += c.h * (v_meas[0:2] - v_true)
 
     # ------------------------------------------------------------------------------------------
     @property
@@ -347,10 +395,12 @@ class FrontseatSim:
     def _navigation_errors(self) -> None:
         f, h = self.cfg.faults, self.cfg.h
         z = self.x[8]
+        if self.sens is not None:
+            self._sense()
         if z > 0.5:
             if not self.submerged:
                 self.submerged = True
-            if f.dr_drift > 0:
+            if f.dr_drift > 0 and self.sens is None:
                 a = math.radians(f.dr_dir_deg)
                 self.e_dr += h * f.dr_drift * np.array([math.cos(a), math.sin(a)])
         elif z < 0.3 and self.submerged:
@@ -369,13 +419,28 @@ class FrontseatSim:
     # -- sentences ------------------------------------------------------------------------------
     def reported_ne(self) -> tuple[float, float]:
         j = getattr(self, "_jump_now", np.zeros(2))
+        if self.sens is not None and not self.submerged:  # at the surface the frontseat uses its GPS
+            j = j + self.gps_noise
         return self.x[6] + self.e_dr[0] + j[0], self.x[7] + self.e_dr[1] + j[1]
+
+    def _gps_ne(self) -> tuple[tuple[float, float], bool]:
+        """The GPS receiver's position and whether it has a fix (antenna out of the water), ``delay_s`` late."""
+        if self.sens is None:
+            return self.reported_ne(), self.x[8] < 0.3
+        j = getattr(self, "_jump_now", np.zeros(2)) + self.gps_noise
+        self._gps_hist.append(((self.x[6] + j[0], self.x[7] + j[1]), self.x[8] < self.cfg.sensors.gps.surface_depth_m))
+        return self._gps_hist[0]
 
     def sentences(self) -> list:
         c, x, n = self.cfg, self.x, self.step_n
         out = []
+        sens = self.sens is not None
         if n % c.compass_every == 0:
-            out.append(compass_from_si(c.iver, Attitude(x[11], x[10], x[9], x[8], 15.0)))
+            if sens:
+                phi_m, th_m, psi_m = self.meas_att
+                out.append(compass_from_si(c.iver, Attitude(wrap(psi_m), th_m, phi_m, max(0.0, self.meas_depth), 15.0)))
+            else:
+                out.append(compass_from_si(c.iver, Attitude(x[11], x[10], x[9], x[8], 15.0)))
         if n % c.osi_every == 0:
             xn, ye = self.reported_ne()
             lat, lon = self.frame.to_geodetic(xn, ye)
@@ -386,16 +451,26 @@ class FrontseatSim:
                            speed_kn=round(min(U / KNOT, 20.0), 2), dist_to_next=round(math.hypot(x[6], x[7]), 2),
                            error_state="N", altimeter_ft=round(max(c.bottom_depth - x[8], 0.0) / iver.FOOT, 2),
                            park_time="P0", mag_decl_deg=0.0, mission_name=c.mission_name, remaining_time=0.0,
-                           true_heading_deg=iver.heading_deg_from_rad(x[11], 2),
-                           depth_dfs=osi_depth_wire(c.iver, x[8])))
+                           true_heading_deg=iver.heading_deg_from_rad(wrap(self.meas_att[2]) if sens else x[11], 2),
+                           depth_dfs=osi_depth_wire(c.iver, max(0.0, self.meas_depth) if sens else x[8])))
         if n % c.dvl_every == 0:
-            out.append(DVL(vx_mps=round(x[0], 3), vy_mps=round(x[1], 3), vz_mps=round(x[2], 3), x_dist_m=0.0,
-                           y_dist_m=0.0, dfs_m=round(x[8], 2), altitude_m=round(max(c.bottom_depth - x[8], 0.0), 2)))
+            nu = self.meas_nu if sens else (x[0], x[1], x[2])
+            if nu is None:  # no bottom lock: velocity fields empty
+                out.append(DVL(vx_mps=None, vy_mps=None, vz_mps=None, x_dist_m=0.0, y_dist_m=0.0, dfs_m=round(x[8], 2),
+                               altitude_m=round(max(c.bottom_depth - x[8], 0.0), 2)))
+            else:
+                out.append(DVL(vx_mps=round(nu[0], 3), vy_mps=round(nu[1], 3), vz_mps=round(nu[2], 3), x_dist_m=0.0,
+                               y_dist_m=0.0, dfs_m=round(x[8], 2), altitude_m=round(max(c.bottom_depth - x[8], 0.0), 2)))
+        if sens:
+            gps_ne, gps_ok = self._gps_ne()
         if n % c.gps_every == 0:
-            xn, ye = self.reported_ne()
+            if sens:
+                (xn, ye), status = gps_ne, ("A" if gps_ok else "V")
+            else:
+                xn, ye = self.reported_ne()
+                status = "A" if x[8] < 0.3 else "V"
             lat, lon = self.frame.to_geodetic(xn, ye)
             U = math.hypot(x[0], x[1])
-            status = "A" if x[8] < 0.3 else "V"
             secs = self.t % 86400.0
             utc = f"{int(secs // 3600):02d}{int(secs % 3600 // 60):02d}{secs % 60:05.2f}"
             out.append(GPRMC.from_degrees(lat, lon, utc=utc, speed_kn=min(U / KNOT, 500.0),

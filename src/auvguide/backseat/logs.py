@@ -37,6 +37,8 @@ CYCLE_COLUMNS = (
     "cmd_mode", "cmd_heading", "cmd_depth", "cmd_max_pitch", "cmd_speed", "cmd_timeout",
     "delta_r", "delta_s", "fins", "watchdog", "watchdog_reason",
     "lines_in", "lines_out", "garbage", "fs_mode", "link_up",
+    "x_raw", "y_raw", "nav_reliable", "nav_reason", "nav_sigma", "nav_offset", "gps_fix", "gps_nis",
+    "sat_h", "sat_v",
 )
 """Columns of ``cycles.csv`` (SI units, radians)."""
 

@@ -196,6 +196,7 @@ class MissionConfig:
     iver: IverConfig = field(default_factory=IverConfig)
     omp: OmpConfig = field(default_factory=OmpConfig)
     fsync: bool = True
+    navigation: Any = None  # auvguide.navigation.aiding.NavigationConfig ([navigation] table); None = off
 
     def __post_init__(self):
         if len(self.waypoints) < 2:
@@ -264,7 +265,7 @@ def _law_params(table: Mapping) -> dict[str, dict[str, float]]:
 
 def mission_from_dict(doc: Mapping) -> MissionConfig:
     """Build and validate a :class:`MissionConfig` from a parsed TOML document."""
-    _no_unknown("", doc, ("mission", "guidance", "driver", "watchdog", "iver", "omp", "log"))
+    _no_unknown("", doc, ("mission", "guidance", "driver", "watchdog", "iver", "omp", "log", "navigation"))
     m = _table("mission", doc.get("mission", {}))
     _no_unknown("mission", m, ("name", "speed_mps", "acceptance_radius_m", "switching", "origin", "geodesy",
                                "on_complete", "waypoints"))
@@ -341,10 +342,17 @@ def mission_from_dict(doc: Mapping) -> MissionConfig:
         iver=iver,
         omp=OmpConfig(**okw),
         fsync=bool(lg.get("fsync", True)),
+        navigation=_navigation(doc.get("navigation")),
     )
     cfg.make_law()  # unknown law or bad gains fail here, naming the key
     cfg.make_policy()
     return cfg
+
+
+def _navigation(table):
+    from auvguide.navigation.aiding import navigation_from_table
+
+    return navigation_from_table(table)
 
 
 def load_mission(path: str | Path) -> MissionConfig:
@@ -401,6 +409,8 @@ Delta_h = 30.0
 Delta_v = 30.0
 gamma_h = 0.002
 gamma_v = 0.002
+freeze_unreliable = true     # hold the estimates while the position is unreliable (docs/navigation.md)
+freeze_saturated = true      # no adaptation while a fin or the commanded pitch is at its limit
 
 [guidance.afxtlos]
 Delta_h = 30.0
@@ -410,6 +420,8 @@ gamma_v = 0.002
 k1 = 1.0
 k2 = 1.0
 mu = 2.0
+freeze_unreliable = true     # hold the estimates while the position is unreliable (docs/navigation.md)
+freeze_saturated = true      # no adaptation while a fin or the commanded pitch is at its limit
 
 [guidance.tvld-afxtlos]
 Delta_h_max = 50.0
@@ -423,6 +435,8 @@ gamma_v = 0.002
 k1 = 1.0
 k2 = 1.0
 mu = 2.0
+freeze_unreliable = true     # hold the estimates while the position is unreliable (docs/navigation.md)
+freeze_saturated = true      # no adaptation while a fin or the commanded pitch is at its limit
 
 [guidance.fxtlos]            # crab angles measured from the DVL
 Delta_h = 30.0
@@ -438,6 +452,8 @@ Delta_v = 30.0
 [guidance.ilos]
 Delta_h = 30.0
 Delta_v = 30.0
+freeze_unreliable = true     # hold the estimates while the position is unreliable (docs/navigation.md)
+freeze_saturated = true      # no adaptation while a fin or the commanded pitch is at its limit
 
 [driver]
 rate_hz = 5.0                # the paper ran its guidance at 5 Hz
@@ -475,6 +491,16 @@ fin_max_deg = 20.0
 rudder_sign = 1
 stern_sign = 1
 motor_byte_per_mps = 40.0
+
+[navigation]                 # docs/navigation.md
+filter = true                # DVL/compass dead reckoning + GPS fixes in a Kalman filter, chi-square gate,
+                             # corrections spread over blend_s; false = the frontseat's position as sent
+sigma_gps_m = 2.5            # GPS fix 1-sigma per axis
+gate_chi2 = 13.82            # reject fixes whose normalised innovation exceeds this (99.9 %, 2 dof)
+blend_s = 20.0               # an accepted correction is spread over this time
+blend_hold_m = 0.5           # position unreliable while more than this is still being blended in
+reject_hold_s = 10.0         # ... and this long after a rejected fix
+max_sigma_m = 20.0           # ... and while the 1-sigma uncertainty exceeds this
 
 [log]
 fsync = true                 # fsync every cycle: a power cut loses at most the last cycle

@@ -30,6 +30,8 @@ def register(sub) -> None:
     p.add_argument("--pty-link", help="with --pty: also create this symlink to the slave device (removed at exit)")
     p.add_argument("--port-file", help="write the listening port (with --pty: the device path) to this file")
     p.add_argument("--faults", default="", help="fault spec key=value,... (see module docs)")
+    p.add_argument("--sensors", default="", help="sensor models: 'typical' (DVL, AHRS, depth, GPS noise and biases, "
+                   "GPS latency; docs/navigation.md), optionally ',dvl.noise_std=0.02,...'; default none (exact sensors)")
     p.add_argument("--log", help="log directory for frontseat.csv and frontseat_events.jsonl")
     p.add_argument("--lockstep", action="store_true", help="advance one backseat period per $OSD, answer $ACK,8")
     p.add_argument("--time-scale", type=float, default=1.0, help="free-running speed-up over real time")
@@ -72,7 +74,7 @@ def run(args) -> int:
         steps_per_osd=rate_to_steps(args.backseat_hz, h, "--backseat-hz"), time_scale=args.time_scale,
         lockstep=args.lockstep, current=args.current, current_dir=math.radians(args.current_dir_deg),
         iver=IverConfig(remote_helm_major=args.remote_helm_major), faults=FaultSpec.parse(args.faults),
-        duration_s=args.duration,
+        duration_s=args.duration, sensors=_sensors(args.sensors),
     )
     sim = FrontseatSim(cfg, log_dir=args.log)
 
@@ -103,3 +105,14 @@ def run(args) -> int:
         counts = sim.serve(host, int(port_s), ready=ready)
     print(f"frontseat-sim: t = {sim.t:.1f} s, " + ", ".join(f"{k} {v}" for k, v in counts.items()), flush=True)
     return 0
+
+
+def _sensors(spec: str):
+    from auvguide.navigation.sensors import SensorSpec
+
+    try:
+        return SensorSpec.parse(spec)
+    except Exception as exc:  # ConfigError names the key; re-raised as the option
+        from auvguide.core.errors import ConfigError
+
+        raise ConfigError("--sensors", str(exc)) from None

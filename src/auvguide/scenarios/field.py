@@ -159,12 +159,26 @@ def _python() -> list[str]:
     return [sys.executable, "-m", "auvguide"]
 
 
-def _mission_text() -> str:
-    """``auvguide backseat example-config`` (the paper's field mission and gains), fsync off (speed)."""
+def _mission_text(nav_filter: bool = False, closing_leg: bool = False) -> str:
+    """``auvguide backseat example-config`` (the paper's field mission and gains), fsync off (speed).
+
+    ``nav_filter``: keep the field mission file's navigation filter and fault-tolerant hold (on in the
+    file); False turns both off (the paper's setup). ``closing_leg``: add a fifth waypoint at the start
+    point, a 100 m surface leg after the surfacing, so that the guidance runs on after the GPS jump."""
     from auvguide.backseat.mission import example_config
 
     text = example_config().replace("fsync = true", "fsync = false")
-    tomllib.loads(text)
+    if not nav_filter:
+        text = (text.replace("filter = true ", "filter = false").replace("freeze_unreliable = true ", "freeze_unreliable = false")
+                .replace("freeze_saturated = true ", "freeze_saturated = false"))
+    if closing_leg:
+        doc = tomllib.loads(text)
+        w0 = doc["mission"]["waypoints"][0]
+        i = text.index("waypoints = [")
+        j = text.index("\n]", i)
+        text = text[:j] + f"\n  {{ lat_deg = {w0['lat_deg']:.7f}, lon_deg = {w0['lon_deg']:.7f}, depth_m = 0.0 }}," + text[j:]
+    doc = tomllib.loads(text)
+    assert doc["navigation"]["filter"] is nav_filter
     return text
 
 
@@ -179,7 +193,7 @@ def _stop(proc: subprocess.Popen) -> None:
 
 
 def run_mission(run_dir: Path, *, law: str, mode: str, profile: DayProfile, seed: int,
-                mission_text: str | None = None) -> dict:
+                mission_text: str | None = None, sensors: str | None = None) -> dict:
     """One mission: frontseat-sim on a free port of 127.0.0.1, the backseat against it, in lockstep.
 
     Writes ``run_dir/{mission.toml, backseat/, frontseat/, backseat.out, frontseat.out}`` and returns
@@ -194,7 +208,7 @@ def run_mission(run_dir: Path, *, law: str, mode: str, profile: DayProfile, seed
         "frontseat-sim", "--listen", "127.0.0.1:0", "--port-file", str(port_file), "--log", str(run_dir / "frontseat"),
         "--lockstep", "--time-scale", f"{TIME_SCALE:g}", "--origin", f"{wp0['lat_deg']},{wp0['lon_deg']}",
         "--current", f"{profile.current_mps:g}", "--current-dir-deg", f"{profile.current_dir_deg:g}", "--faults", faults,
-    ]
+    ] + (["--sensors", sensors] if sensors else [])
     record = {"law": law, "mode": mode, "day": profile.name, "seed": seed, "faults": faults, "dr_dir_deg": dr_dir,
               "frontseat_cmd": fs_cmd[2:], "log_dir": str(run_dir)}
     t0 = time.monotonic()
@@ -314,6 +328,156 @@ def run_metrics(run_dir: Path, legs: Sequence[int]) -> dict:
     return out
 
 
+def _true_track(run_dir: Path, run) -> pd.DataFrame:
+    """Active cycles with the simulator's true position and its errors against the active leg:
+    columns ``t, k_active, beta_hat, y_e, true_y_e, true_z_e`` (m, rad)."""
+    from auvguide.paths.segment import Segment
+
+    fs_csv = run_dir / "frontseat" / "frontseat.csv"
+    a = run.active.dropna(subset=["k_active"])[["t", "k_active", "beta_hat", "y_e"]].sort_values("t")
+    if not fs_csv.exists() or a.empty:
+        return pd.DataFrame(columns=["t", "k_active", "beta_hat", "y_e", "true_y_e", "true_z_e"])
+    truth = pd.read_csv(fs_csv)[["t", "x", "y", "z"]].sort_values("t")
+    m = pd.merge_asof(a, truth, on="t", direction="nearest", tolerance=0.11).dropna(subset=["x"])
+    wp = np.asarray(run.meta["waypoints_ned"], dtype=float)
+    segs = {k: Segment(wp[k], wp[k + 1], index=k) for k in range(len(wp) - 1)}
+    ye, ze = [], []
+    for x, y, z, k in m[["x", "y", "z", "k_active"]].itertuples(index=False):
+        _, e_y, e_z = segs[min(int(k), len(wp) - 2)].track_errors((x, y, z))
+        ye.append(e_y)
+        ze.append(e_z)
+    m["true_y_e"] = ye
+    m["true_z_e"] = ze
+    return m
+
+
+#: Window (s) after the surfacing fix for ``error_after_jump_m``.
+AFTER_JUMP_S = 30.0
+
+
+def nav_metrics(run_dir: Path) -> dict:
+    """Metrics of one mission of the navigation-filter comparison (docs/field.md, "Navigation filter").
+
+    ``t_jump``: the frontseat's surfacing fix (its ``gps_fix`` event). ``beta_hat_excursion_deg``: peak
+    ``|beta_hat(t) - beta_hat(t_jump)|`` over the active cycles after it; ``error_after_jump_m``: mean
+    true ``|y_e|`` over ``AFTER_JUMP_S`` s after it; ``mean_cross_track_m``: mean true ``|y_e|`` over
+    the whole mission. "True": the simulator's position against the leg being followed (the
+    navigation solution's own errors are reported alongside, ``nav_*``)."""
+    from auvguide.analysis.backseat_logs import load_run
+
+    run = load_run(run_dir / "backseat")
+    fix = [e for e in _frontseat_events(run_dir) if e.get("event") == "gps_fix"]
+    m = _true_track(run_dir, run)
+    out = {"t_jump_s": float(fix[0]["t"]) if fix else math.nan,
+           "dr_error_at_fix_m": float(np.hypot(*fix[0]["dr_error"])) if fix else math.nan,
+           "jump_m": float(np.hypot(*fix[0]["jump"])) if fix else math.nan}
+    out["mean_cross_track_m"] = float(m["true_y_e"].abs().mean()) if len(m) else math.nan
+    out["nav_mean_cross_track_m"] = float(m["y_e"].abs().mean()) if len(m) else math.nan
+    if fix and len(m):
+        t0 = out["t_jump_s"]
+        after = m[m["t"] >= t0]
+        win = after[after["t"] <= t0 + AFTER_JUMP_S]
+        b0 = float(after["beta_hat"].iloc[0]) if len(after) else math.nan
+        out["beta_hat_excursion_deg"] = math.degrees(float((after["beta_hat"] - b0).abs().max())) if len(after) else math.nan
+        out["error_after_jump_m"] = float(win["true_y_e"].abs().mean()) if len(win) else math.nan
+        out["nav_error_after_jump_m"] = float(win["y_e"].abs().mean()) if len(win) else math.nan
+        out["peak_nav_y_e_step_m"] = float(after["y_e"].diff().abs().max()) if len(after) > 1 else math.nan
+        out["after_jump_s"] = float(after["t"].iloc[-1] - t0) if len(after) else 0.0
+    else:
+        for k in ("beta_hat_excursion_deg", "error_after_jump_m", "nav_error_after_jump_m", "peak_nav_y_e_step_m"):
+            out[k] = math.nan
+        out["after_jump_s"] = 0.0
+    if "nav_reliable" in run.cycles:
+        act = run.active
+        out["unreliable_fraction"] = float((act["nav_reliable"] == 0).mean()) if len(act) else math.nan
+        out["gps_rejected"] = int((run.cycles.get("gps_fix") == "rejected").sum())
+    return out
+
+
+NAV_KEYS = ("beta_hat_excursion_deg", "error_after_jump_m", "mean_cross_track_m")
+NAV_DETAIL_KEYS = NAV_KEYS + ("nav_error_after_jump_m", "nav_mean_cross_track_m", "peak_nav_y_e_step_m",
+                              "dr_error_at_fix_m", "jump_m", "after_jump_s", "unreliable_fraction", "gps_rejected")
+
+#: Sensor models of the comparison (frontseat-sim ``--sensors``).
+NAV_SENSORS = "typical"
+
+
+def nav_filter_study(tmp: Path, *, laws: Sequence[str], runs: int, mode: str, jobs: int, bar=None) -> tuple[dict, dict, list]:
+    """Day 1 with the sensor models and the closing surface leg, each law with the navigation filter
+    and the hold off and on, ``runs`` seeds (the same seeds for both settings). Returns
+    ``(nav_filter, detail, records)``: ``nav_filter[law][key] = {"off": mean, "on": mean}``."""
+    prof = DAYS["day1"]
+    texts = {s: _mission_text(nav_filter=(s == "on"), closing_leg=True) for s in ("off", "on")}
+    specs = [(law, s, r) for r in range(runs) for law in laws for s in ("off", "on")]
+
+    def one(spec):
+        law, setting, r = spec
+        rel = Path("logs") / "nav_filter" / setting / law / f"run{r}"
+        seed = run_seed(0, r)
+        rec = run_mission(tmp / rel, law=law, mode=mode, profile=prof, seed=seed, mission_text=texts[setting],
+                          sensors=NAV_SENSORS)
+        rec.update(run=r, setting=setting, log_rel=str(rel))
+        if (tmp / rel / "backseat" / "cycles.csv").exists():
+            try:
+                rec["nav_metrics"] = nav_metrics(tmp / rel)
+            except Exception as exc:  # noqa: BLE001 -- reported, not hidden
+                rec["metrics_error"] = f"{type(exc).__name__}: {exc}"
+        return rec
+
+    records = []
+    with ThreadPoolExecutor(max_workers=max(1, min(jobs, len(specs)))) as pool:
+        for rec in pool.map(one, specs):
+            records.append(rec)
+            if bar:
+                bar.update(1)
+    nav, detail = {}, {}
+    for law in laws:
+        nav[law], detail[law] = {}, {}
+        for key in NAV_DETAIL_KEYS:
+            st = {}
+            for setting in ("off", "on"):
+                ok = [r for r in records if r["law"] == law and r["setting"] == setting and r["status"] == "completed"
+                      and "nav_metrics" in r]
+                st[setting] = _stats([r["nav_metrics"].get(key) for r in ok])
+            detail[law][key] = st
+            if key in NAV_KEYS:
+                nav[law][key] = {s: st[s]["mean"] for s in ("off", "on")}
+        detail[law]["completed"] = {s: sum(r["law"] == law and r["setting"] == s and r["status"] == "completed"
+                                           for r in records) for s in ("off", "on")}
+    return nav, detail, records
+
+
+def _nav_md(doc: dict) -> list[str]:
+    nav, det = doc.get("nav_filter"), doc.get("nav_filter_detail", {})
+    if not nav:
+        return []
+    L = ["## Navigation filter and fault-tolerant hold (Day 1, sensor models, closing surface leg)", "",
+         (f"Means over {doc['nav_filter_runs']} seeds; off = the frontseat's position as sent, estimates always "
+          "adapting (the paper); on = the backseat's navigation filter (DVL/compass dead reckoning + GPS, chi-square "
+          "gate, corrections spread over 20 s) and the hold (freeze while the position is unreliable or an actuator "
+          "is at its limit). Errors of the simulator's true position against the leg followed."), "",
+         "| law | peak beta_hat excursion after the jump (deg) off / on | true error in the 30 s after (m) off / on "
+         "| mission mean true cross-track (m) off / on | excursion ratio on/off | completed off / on |",
+         "|---|---|---|---|---|---|"]
+    for law, v in nav.items():
+        e, a, m = v["beta_hat_excursion_deg"], v["error_after_jump_m"], v["mean_cross_track_m"]
+        ratio = e["on"] / e["off"] if e["off"] and math.isfinite(e["off"]) and e["off"] > 0 else math.nan
+        c = det.get(law, {}).get("completed", {})
+        L.append(f"| {LAW_LABELS.get(law, law)} | {_fmt(e['off'])} / {_fmt(e['on'])} | {_fmt(a['off'])} / {_fmt(a['on'])} "
+                 f"| {_fmt(m['off'])} / {_fmt(m['on'])} | {_fmt(ratio)} | {c.get('off', '-')} / {c.get('on', '-')} |")
+    L += ["", "Navigation-solution view (what the guidance saw): mean |y_e| in the 30 s after the jump and the largest "
+          "one-cycle step of y_e after it (m), off / on:", "",
+          "| law | nav error after jump off / on | largest y_e step off / on | position flagged unreliable (fraction, on) |",
+          "|---|---|---|---|"]
+    for law in nav:
+        d = det[law]
+        L.append(f"| {LAW_LABELS.get(law, law)} | {_fmt(d['nav_error_after_jump_m']['off']['mean'])} / "
+                 f"{_fmt(d['nav_error_after_jump_m']['on']['mean'])} | {_fmt(d['peak_nav_y_e_step_m']['off']['mean'])} / "
+                 f"{_fmt(d['peak_nav_y_e_step_m']['on']['mean'])} | {_fmt(d['unreliable_fraction']['on']['mean'])} |")
+    L.append("")
+    return L
+
+
 # -- aggregation, tables ----------------------------------------------------------------------------
 
 def _stats(values) -> dict:
@@ -410,6 +574,7 @@ def _results_md(doc: dict) -> str:
         L.append(f"| {r['day']} | {LAW_LABELS.get(r['law'], r['law'])} | {r['run']} | {r['seed']} | {r['status']} | "
                  f"{_fmt(m.get('t_complete_s'), 1)} | {_fmt(m.get('gps_fix_dr_error_m'))} | {_fmt(m.get('gps_fix_jump_m'))} "
                  f"| {_fmt(m.get('lines_rejected'), 0)} / {_fmt(m.get('lines_dropped'), 0)} | `{r['log_rel']}` |")
+    L += [""] + _nav_md(doc)
     L += ["", "Figures (run 0 of each law; positions are the vehicle's navigation solution, as in the field): "
           + ", ".join(f"`{f}`" for f in doc["figures"]), ""]
     return "\n".join(L)
@@ -522,6 +687,8 @@ def reproduce_field(
     progress: bool = True,
     jobs: int | None = None,
     command: str | None = None,
+    nav_filter: str | None = None,
+    nav_runs: int = 8,
 ) -> dict:
     """The paper's field comparison as a simulation of the field protocol (module docstring).
 
@@ -532,6 +699,11 @@ def reproduce_field(
     figures and ``logs/<day>/<law>/run<k>/`` (backseat and frontseat logs of every mission); the
     output appears only when everything is written. Returns the ``field_results.json`` document.
     Missions that do not complete are recorded (``status``), not raised.
+
+    ``nav_filter``: None (default) flies the paper's setup and nothing else; ``"off"`` or ``"on"``
+    selects how the main study flies (without / with the navigation filter and the hold) *and* runs
+    the navigation-filter comparison (:func:`nav_filter_study`, Day 1, ``max(nav_runs, runs)`` seeds,
+    each law off and on), written under ``"nav_filter"`` (means) and ``"nav_filter_detail"``.
     """
     from auvguide.guidance import get_law
     from auvguide.scenarios.output import staged_output
@@ -549,10 +721,15 @@ def reproduce_field(
         raise ConfigError("runs", f"must be an integer >= 1, got {runs!r}")
     if mode not in ("oms", "omp"):
         raise ConfigError("mode", f"must be 'oms' or 'omp', got {mode!r}")
+    if nav_filter not in (None, "on", "off"):
+        raise ConfigError("nav_filter", f"must be 'on' or 'off', got {nav_filter!r}")
+    if isinstance(nav_runs, bool) or not isinstance(nav_runs, int) or nav_runs < 1:
+        raise ConfigError("nav_runs", f"must be an integer >= 1, got {nav_runs!r}")
+    nav_runs = max(nav_runs, runs)
     jobs = max(1, int(jobs or os.cpu_count() or 1))
     command = command or (f"auvguide reproduce field --runs {runs} --out {out_dir}"
                           + ("" if days == ["day1", "day2"] else f"  (days {', '.join(days)})"))
-    mission_text = _mission_text()
+    mission_text = _mission_text(nav_filter=(nav_filter == "on"))
     t0 = time.monotonic()
     day_index = {d: i for i, d in enumerate(DAYS)}
     specs = [(d, law, r) for d in days for r in range(runs) for law in laws]
@@ -575,13 +752,18 @@ def reproduce_field(
         if progress:
             from tqdm import tqdm
 
-            bar = tqdm(total=len(specs), desc="reproduce field (simulated)", unit="mission", leave=False)
+            n_nav = 0 if nav_filter is None else 2 * nav_runs * len(laws)
+            bar = tqdm(total=len(specs) + n_nav, desc="reproduce field (simulated)", unit="mission", leave=False)
         records = []
         with ThreadPoolExecutor(max_workers=min(jobs, len(specs))) as pool:
             for rec in pool.map(one, specs):
                 records.append(rec)
                 if bar:
                     bar.update(1)
+        nav = nav_detail = None
+        nav_records: list = []
+        if nav_filter is not None:
+            nav, nav_detail, nav_records = nav_filter_study(tmp, laws=laws, runs=nav_runs, mode=mode, jobs=jobs, bar=bar)
         if bar:
             bar.close()
 
@@ -620,18 +802,24 @@ def reproduce_field(
                      if (tmp / "logs" / d / law / "run0" / "backseat" / "cycles.csv").exists()}
             figures += _figures(tmp, d, DAYS[d], first)
 
-        n_completed = sum(r["status"] == "completed" for r in records)
+        n_completed = sum(r["status"] == "completed" for r in records + nav_records)
+        records_all = records + nav_records
         doc = {
             "kind": KIND, "command": command, "mode": mode, "runs": runs, "laws": laws,
             "days": {d: dataclasses.asdict(DAYS[d]) for d in days},
             "crab_smooth_s": CRAB_SMOOTH_S, "time_scale": TIME_SCALE,
             "mission": tomllib.loads(mission_text)["mission"],
-            "n_missions": len(records), "n_completed": n_completed, "all_completed": n_completed == len(records),
+            "n_missions": len(records_all), "n_completed": n_completed, "all_completed": n_completed == len(records_all),
+            "nav_filter_setting": nav_filter,
             "summary": summary, "reductions_vs_alos": reductions, "paper": PAPER_FIELD,
             "paper_reductions_vs_alos": paper_red, "aggregate": aggregate, "figures": figures,
             "runs_detail": [{k: v for k, v in r.items() if k != "log_dir"} for r in records],
             "wall_time_s": time.monotonic() - t0,
         }
+        if nav is not None:
+            doc.update({"nav_filter": nav, "nav_filter_detail": nav_detail, "nav_filter_runs": nav_runs,
+                        "nav_filter_sensors": NAV_SENSORS, "nav_filter_after_jump_s": AFTER_JUMP_S,
+                        "nav_filter_runs_detail": [{k: v for k, v in r.items() if k != "log_dir"} for r in nav_records]})
         # the records name the staging directory; name the final one instead
         doc = json.loads(json.dumps(_json_safe(doc)).replace(str(tmp), str(Path(out_dir))))
         (tmp / "field_results.json").write_text(json.dumps(doc, indent=2) + "\n")

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from auvguide.analysis.backseat_logs import load_run
-from auvguide.analysis.field_study import (
+from auvguide.scenarios.field import (
     DAYS,
     KIND,
     PAPER_FIELD,
