@@ -1,47 +1,85 @@
-"""``auvguide analyze LOGDIR [LOGDIR ...]``: per-leg track errors and crab-angle comparison of backseat logs."""
+"""``auvguide analyze LOG [LOG ...] [--mission FILE] [--out DIR]``: several runs against one plan.
+
+LOG: a backseat log directory, a simulated trace (``.parquet``/``.csv``) or a ROS 2 bag (with the
+``ros`` extra). Prints, per run, the per-leg and whole-mission mean and RMS horizontal and vertical
+errors against the plan and the crab-angle comparison; with ``--out`` writes ``errors.csv``,
+``summary.json``, ``summary.md``, the plan and tracks as GeoJSON and KML, and the figures (all or
+nothing). See :mod:`auvguide.analysis.compare`.
+"""
 
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 
 def register(sub) -> None:
-    p = sub.add_parser("analyze", help="per-leg errors and crab-angle comparison of backseat log directories")
-    p.add_argument("logdirs", nargs="+", help="backseat log directories (from auvguide backseat --log)")
-    p.add_argument("--smooth-s", type=float, default=0.0, help="moving average (s) of the DVL crab angles")
+    p = sub.add_parser("analyze", help="per-leg errors of several runs against one plan, figures, GeoJSON/KML export")
+    p.add_argument("logdirs", nargs="+", metavar="LOG",
+                   help="backseat log directories, simulated traces (.parquet/.csv) or ROS 2 bags")
+    p.add_argument("--mission", help="mission file (TOML) whose waypoints are the plan (default: the first log's)")
+    p.add_argument("--out", help="output directory (tables, figures, plan_tracks.geojson / .kml)")
+    p.add_argument("--smooth-s", type=float, default=0.0, help="moving average (s) of the measured crab angles")
     p.add_argument("--csv", help="write the per-leg table of all runs to this CSV file")
+    p.add_argument("--no-figures", action="store_true", help="with --out: tables and exports only")
     p.set_defaults(func=run)
+
+
+def _check(args) -> None:
+    """Every input checked before any work (exit 2, one line naming the option)."""
+    from auvguide.core.errors import ConfigError
+
+    if not (math.isfinite(args.smooth_s) and args.smooth_s >= 0):
+        raise ConfigError("--smooth-s", f"must be finite and >= 0, got {args.smooth_s}")
+    for d in args.logdirs:
+        if not Path(d).exists():
+            raise ConfigError("LOG", f"{d}: no such file or directory")
+    if args.mission and not Path(args.mission).is_file():
+        raise ConfigError("--mission", f"{args.mission}: no such file")
+    if args.out:
+        o = Path(args.out)
+        if o.exists() and not o.is_dir():
+            raise ConfigError("--out", f"{o} exists and is not a directory")
+        if o.is_dir() and any(o.iterdir()) and not (o / "summary.json").exists():
+            raise ConfigError("--out", f"{o} is not empty and was not written by auvguide analyze; choose another")
+    if args.csv and Path(args.csv).is_dir():
+        raise ConfigError("--csv", f"{args.csv} is a directory")
 
 
 def run(args) -> int:
     import pandas as pd
 
-    from auvguide.analysis.backseat_logs import crab_comparison, leg_errors, load_run, summary
-    from auvguide.core.errors import ConfigError
+    from auvguide.analysis.backseat_logs import crab_comparison
+    from auvguide.analysis.compare import analyze, load_any, run_names
 
-    tables = []
-    for d in args.logdirs:
-        try:
-            r = load_run(d)
-        except FileNotFoundError as exc:
-            raise ConfigError("logdir", f"{d}: not a backseat log directory ({exc.filename} missing)") from None
-        s = summary(r)
-        print(f"== {d}: law {s['law']}, mode {s['mode']}, {s['status']}, {s['cycles']} cycles "
-              f"({s['active_cycles']} active), rejected lines {s['garbage'] or 0}, watchdog {s['watchdog'] or 'none'}")
-        le = leg_errors(r)
-        print("per-leg track errors (m):")
-        print(le.to_string(float_format=lambda v: f"{v:.3f}"))
-        cc = crab_comparison(r, smooth_s=args.smooth_s)
-        deg = cc.copy()
-        for c in deg.columns:
-            if c != "n":
-                deg[c] = deg[c].map(lambda v: math.degrees(v) if v == v else v)
-        print(f"crab angles vs DVL (deg; DVL smoothed over {args.smooth_s:g} s):")
-        print(deg.to_string(float_format=lambda v: f"{v:.2f}"))
-        le = le.join(cc.drop(columns="n"))
-        le.insert(0, "run", str(d))
-        tables.append(le.reset_index())
+    _check(args)
+    mission = None
+    if args.mission:
+        from auvguide.backseat.mission import load_mission
+
+        mission = load_mission(args.mission)
+    summary = analyze(args.logdirs, args.out, mission=mission, figures=not args.no_figures)
+    table = summary["table"]
+    for name, p in zip(run_names(args.logdirs), args.logdirs):
+        r = load_any(p)
+        s = summary["runs"][name]
+        print(f"== {name} ({p}): law {s['law']}, {len(r.active)} active samples")
+        t = table[table["run"] == name].drop(columns="run").set_index("leg")
+        print("errors against the plan (m; h = |y_e|, v = |z_e|):")
+        print(t.to_string(float_format=lambda v: f"{v:.3f}"))
+        if {"alpha", "beta", "alpha_hat", "beta_hat", "k_active"} <= set(r.cycles.columns):
+            cc = crab_comparison(r, smooth_s=args.smooth_s)
+            deg = cc.copy()
+            for c in deg.columns:
+                if c != "n":
+                    deg[c] = deg[c].map(lambda v: math.degrees(v) if v == v else v)
+            print(f"crab angles vs measured (deg; smoothed over {args.smooth_s:g} s):")
+            print(deg.to_string(float_format=lambda v: f"{v:.2f}"))
     if args.csv:
-        pd.concat(tables).to_csv(args.csv, index=False)
+        tmp = Path(args.csv + ".tmp")
+        pd.DataFrame(table).to_csv(tmp, index=False)
+        tmp.replace(args.csv)
         print(f"wrote {args.csv}")
+    if args.out:
+        print(f"wrote {args.out}: " + ", ".join(summary.get("files", [])))
     return 0
