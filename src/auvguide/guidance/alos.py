@@ -13,7 +13,7 @@ Adaptation, forward Euler with step ``dt`` (the continuous law is
 
 ``Proj`` is :func:`auvguide.guidance.projection.projection_kernel` with bound ``M_theta`` and margin
 ``epsilon`` (paper eq. (AFxTLOS-projection)). By default it is the paper's smooth projection;
-``mss_projection=True`` reproduces MSS's hard freeze (its ``c == 1`` typo, mss-notes 3.1).
+``mss_projection=True`` reproduces MSS's hard freeze (the ``c == 1`` test in ``ALOS3D.m``: the estimate freezes once ``|hat| > M_theta``).
 
 As in ALOS3D, the command uses the estimates *before* this call's update, and the diagnostics
 ``alpha_hat``/``beta_hat`` report exactly those (pre-update) values. ``psi_d`` is wrapped to

@@ -585,7 +585,7 @@ def _results_md(doc: dict) -> str:
 def _figures(out: Path, day: str, profile: DayProfile, runs: dict[str, Path]) -> list[str]:
     """Horizontal trajectories, depth profiles and crab angles of one day (run 0 of each law)."""
     # matplotlib lives behind auvguide.plotting (which selects the Agg backend); this module owns its
-    # own field figures because plotting/ is not part of this piece (design guide: matplotlib only there).
+    # own field figures (kept next to the study they belong to).
     import matplotlib.pyplot as plt
 
     from auvguide.analysis.backseat_logs import load_run
