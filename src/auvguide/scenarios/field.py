@@ -381,7 +381,9 @@ def nav_metrics(run_dir: Path) -> dict:
         out["beta_hat_excursion_deg"] = math.degrees(float((after["beta_hat"] - b0).abs().max())) if len(after) else math.nan
         out["error_after_jump_m"] = float(win["true_y_e"].abs().mean()) if len(win) else math.nan
         out["nav_error_after_jump_m"] = float(win["y_e"].abs().mean()) if len(win) else math.nan
-        out["peak_nav_y_e_step_m"] = float(after["y_e"].diff().abs().max()) if len(after) > 1 else math.nan
+        same_leg = after["k_active"].diff() == 0  # a leg switch changes y_e by definition: not a step
+        steps = after["y_e"].diff().abs()[same_leg]
+        out["peak_nav_y_e_step_m"] = float(steps.max()) if len(steps) else math.nan
         out["after_jump_s"] = float(after["t"].iloc[-1] - t0) if len(after) else 0.0
     else:
         for k in ("beta_hat_excursion_deg", "error_after_jump_m", "nav_error_after_jump_m", "peak_nav_y_e_step_m"):
@@ -466,7 +468,7 @@ def _nav_md(doc: dict) -> list[str]:
         L.append(f"| {LAW_LABELS.get(law, law)} | {_fmt(e['off'])} / {_fmt(e['on'])} | {_fmt(a['off'])} / {_fmt(a['on'])} "
                  f"| {_fmt(m['off'])} / {_fmt(m['on'])} | {_fmt(ratio)} | {c.get('off', '-')} / {c.get('on', '-')} |")
     L += ["", "Navigation-solution view (what the guidance saw): mean |y_e| in the 30 s after the jump and the largest "
-          "one-cycle step of y_e after it (m), off / on:", "",
+          "one-cycle step of y_e after it on one leg (m), off / on:", "",
           "| law | nav error after jump off / on | largest y_e step off / on | position flagged unreliable (fraction, on) |",
           "|---|---|---|---|"]
     for law in nav:
