@@ -128,7 +128,10 @@ def test_latency_drops_dead_reckoning_drift_and_gps_jump(tmp_path, frontseat):
     assert fix["dr_error"][0] == pytest.approx(0.0, abs=1e-6) and fix["dr_error"][1] > 2.0
     run = load_run(tmp_path / "bs")
     c = run.cycles.dropna(subset=["y"])
-    step = np.hypot(np.diff(c["x"]), np.diff(c["y"]))
-    # the backseat saw the position jump (drift removed + degraded fix): far more than 0.2 s of motion
+    # the backseat saw the position jump (drift removed + degraded fix): far more than 0.2 s of motion;
+    # the example mission's navigation filter (docs/navigation.md) spreads it, so look at the frontseat's
+    # position as received (x_raw, y_raw) and check that the guidance's position did not step
+    step = np.hypot(np.diff(c["x_raw"]), np.diff(c["y_raw"]))
     assert step.max() > 3.0
+    assert np.hypot(np.diff(c["x"]), np.diff(c["y"])).max() < 1.0
     assert run.events_of("watchdog") == []
