@@ -78,9 +78,9 @@ def test_several_runs_a_trace_and_the_exports(tmp_path):
     assert load_any(trace).meta["waypoints_ned"] == WP
     out = tmp_path / "out"
     s = analyze([a, b, trace], out)
-    assert set(s["runs"]) == {"alos/backseat", "afxtlos/backseat", "sim"}
-    assert s["runs"]["afxtlos/backseat"]["legs"]["0"]["mean_h_m"] == pytest.approx(1.0)
-    assert s["runs"]["afxtlos/backseat"]["surfacing_periods_s"] == [(0.0, pytest.approx(14 * 0.2))]  # z < 0.3 m
+    assert set(s["runs"]) == {"alos", "afxtlos", "sim"}
+    assert s["runs"]["afxtlos"]["legs"]["0"]["mean_h_m"] == pytest.approx(1.0)
+    assert s["runs"]["afxtlos"]["surfacing_periods_s"] == [(0.0, pytest.approx(14 * 0.2))]  # z < 0.3 m
     assert s["runs"]["sim"]["legs"]["0"]["mean_h_m"] == pytest.approx(0.5)  # closest leg (no k_active)
     assert s["runs"]["sim"]["legs"]["0"]["mean_v_m"] == pytest.approx(0.0, abs=1e-9)
     # GeoJSON parsed back: waypoints and tracks map back to NED through the same frame
@@ -94,7 +94,7 @@ def test_several_runs_a_trace_and_the_exports(tmp_path):
         assert fr.to_ne(lat, lon) == pytest.approx((w[0], w[1]), abs=2e-3) and alt == -w[2]
     tracks = {f["properties"]["name"]: f for f in gj["features"] if f["properties"]["kind"] == "track"}
     assert set(tracks) == set(s["runs"])
-    lon, lat, _ = tracks["alos/backseat"]["geometry"]["coordinates"][0]
+    lon, lat, _ = tracks["alos"]["geometry"]["coordinates"][0]
     assert fr.to_ne(lat, lon) == pytest.approx((0.0, 2.0), abs=2e-3)
     # KML parsed back: same placemarks, same coordinates
     root = ET.fromstring((out / "plan_tracks.kml").read_text().split("\n", 1)[1])
@@ -149,3 +149,12 @@ def test_cli_exit_codes_and_outputs(tmp_path):
     assert sorted(p.name for p in foreign.iterdir()) == ["keep.txt"]
     r = _cli(log, "--mission", tmp_path / "nope.toml")
     assert r.returncode == 2 and "--mission" in r.stderr
+
+
+def test_run_names_are_the_shortest_unique_suffixes(tmp_path):
+    from auvguide.analysis.compare import run_names
+
+    a = tmp_path / "off" / "afxtlos" / "run0" / "backseat"
+    b = tmp_path / "on" / "afxtlos" / "run0" / "backseat"
+    assert run_names([a, b]) == ["off/afxtlos/run0", "on/afxtlos/run0"]
+    assert run_names([a]) == ["run0"]

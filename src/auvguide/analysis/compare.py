@@ -238,16 +238,20 @@ class RunInput:
 
 
 def run_names(paths: Sequence[str | Path]) -> list[str]:
-    """Short unique labels: the law and the path's last parts."""
-    names = []
+    """Short unique labels: the fewest trailing path parts (without a final ``backseat`` and a file
+    suffix) that tell the runs apart, e.g. ``off/afxtlos/run0`` and ``on/afxtlos/run0``."""
+    parts = []
     for p in paths:
-        p = Path(p)
-        base = p.parent.name + "/" + p.name if p.name in ("backseat",) else p.stem if p.is_file() else p.name
-        n, i = base, 2
-        while n in names:
-            n, i = f"{base}#{i}", i + 1
-        names.append(n)
-    return names
+        pp = list(Path(p).resolve().parts)
+        if pp and pp[-1] == "backseat" and len(pp) > 1:
+            pp = pp[:-1]
+        pp[-1] = Path(pp[-1]).stem if Path(p).is_file() else pp[-1]
+        parts.append(pp)
+    for n in range(1, max(len(pp) for pp in parts) + 1):
+        names = ["/".join(pp[-n:]) for pp in parts]
+        if len(set(names)) == len(names):
+            return names
+    return [f"{nm}#{i}" for i, nm in enumerate(names)]
 
 
 def analyze(paths: Sequence[str | Path], out_dir=None, *, mission=None, surface_depth_m: float = SURFACE_DEPTH_M,
