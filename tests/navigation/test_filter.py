@@ -118,3 +118,29 @@ def test_params_are_validated():
 def test_body_to_ned():
     assert body_to_ned_horizontal(1.0, 0.0, 0.0, 0.0, 0.0, math.pi / 2) == pytest.approx((0.0, 1.0))
     assert body_to_ned_horizontal(1.0, 0.0, 0.0, 0.0, math.radians(60), 0.0) == pytest.approx((0.5, 0.0))
+
+
+def test_gps_noise_at_the_surface_is_blended_without_a_flag_and_each_correction_ramps_alone():
+    rng = np.random.default_rng(3)
+    f = NavFilter(NavFilterParams(), p0=(0.0, 0.0))
+    p = np.zeros(2)
+    flags = []
+    for k in range(1, 1501):  # 300 s at 1.5 m/s, fixes of 2.5 m noise at 1 Hz
+        p = p + 0.2 * np.array([1.5, 0.0])
+        f.predict(0.2, (1.5, 0.0))
+        if k % 5 == 0:
+            f.fix(p + rng.normal(0.0, 2.5, 2))
+        if k > 300:  # after the first minute
+            flags.append(f.quality().reason)
+    assert "blending" not in flags  # steady per-fix corrections are a few tenths of a metre
+    assert f.n_rejected <= 3  # the 99.9 % gate rejects about one noise fix in a thousand
+    # two corrections: each is let in over blend_s from its own time
+    g = NavFilter(NavFilterParams(blend_s=10.0, sigma_p0=100.0), p0=(0.0, 0.0))
+    d1 = g.fix((5.0, 0.0)).correction[0]
+    for _ in range(25):
+        g.predict(0.2, (0.0, 0.0))
+    d2 = g.fix((g.position[0] + 3.0, 0.0)).correction[0]
+    for _ in range(25):
+        g.predict(0.2, (0.0, 0.0))
+    # t = 10 s: the first ramp is done, the second half-way
+    assert g.output[0] == pytest.approx(g.position[0] - 0.5 * d2, abs=1e-9) and d1 > 4.9

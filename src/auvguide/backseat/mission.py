@@ -498,7 +498,7 @@ filter = true                # DVL/compass dead reckoning + GPS fixes in a Kalma
 sigma_gps_m = 2.5            # GPS fix 1-sigma per axis
 gate_chi2 = 13.82            # reject fixes whose normalised innovation exceeds this (99.9 %, 2 dof)
 blend_s = 20.0               # an accepted correction is spread over this time
-blend_hold_m = 0.5           # position unreliable while more than this is still being blended in
+blend_hold_m = 1.5           # position unreliable while a correction larger than this is blended in
 reject_hold_s = 10.0         # ... and this long after a rejected fix
 max_sigma_m = 20.0           # ... and while the 1-sigma uncertainty exceeds this
 

@@ -23,13 +23,14 @@ A fix that is ``delay_s`` old (receiver latency) is compared with the estimate o
 position part, since the prediction between then and now does not depend on the position.
 
 **Spreading the correction.** The filter state jumps at an accepted fix by ``dp = K y`` (position part).
-The position handed to the guidance is ``p_out = p + o``: at the fix ``o`` is decreased by ``dp`` (so
-``p_out`` does not move) and then ``o`` goes linearly to zero over ``blend_s`` seconds (a new
-correction restarts the ramp from the remaining offset). So the tracking errors the guidance sees move
-at most by ``|o| dt / blend_s`` per step instead of stepping by ``|dp|``.
+The position handed to the guidance is ``p_out = p + o`` with ``o = -sum_i dp_i max(0, 1 - (t - t_i) /
+blend_s)``: each accepted correction ``dp_i`` (applied at ``t_i``) is taken out of the output at once
+and then let in linearly over ``blend_s`` seconds, each on its own ramp. So the tracking errors the
+guidance sees move by at most ``sum_i |dp_i| dt / blend_s`` per step instead of stepping by ``|dp|``.
 
 **Reliability.** :meth:`NavFilter.quality` reports the position as *unreliable* while a correction
-larger than ``blend_hold_m`` is being blended in, for ``reject_hold_s`` after a rejected fix, and while
+larger than ``blend_hold_m`` is being blended in (smaller ones, the filter's steady response to GPS
+noise at the surface, are blended without a flag), for ``reject_hold_s`` after a rejected fix, and while
 the filter's 1-sigma horizontal uncertainty exceeds ``max_sigma_m`` (no fix for long). The adaptive
 guidance laws hold their estimates while it is unreliable (``freeze_unreliable``, guidance docs).
 
@@ -69,7 +70,10 @@ class NavFilterParams:
             typical datasheet value).
         gate_chi2: rejection threshold on the NIS (2 dof); 13.82 = 99.9 % quantile.
         blend_s: time (s) over which an accepted correction is spread, 20.
-        blend_hold_m: remaining offset (m) above which the position is flagged unreliable, 0.5.
+        blend_hold_m: a correction larger than this (m) flags the position unreliable while it is
+            blended in, 1.5 (at the surface with 1 Hz fixes of 2.5 m noise the filter's steady
+            per-fix correction is about 0.3-0.7 m; a surfacing after minutes of dead reckoning moves
+            it by metres).
         reject_hold_s: the position is flagged unreliable this long (s) after a rejected fix, 10.
         max_sigma_m: 1-sigma horizontal uncertainty (m) above which it is flagged unreliable, 20.
         delay_s: age (s) of a fix when it arrives (receiver latency), 0.
@@ -83,7 +87,7 @@ class NavFilterParams:
     sigma_gps: float = 2.5
     gate_chi2: float = 13.82
     blend_s: float = 20.0
-    blend_hold_m: float = 0.5
+    blend_hold_m: float = 1.5
     reject_hold_s: float = 10.0
     max_sigma_m: float = 20.0
     delay_s: float = 0.0
@@ -112,7 +116,7 @@ class FixResult(NamedTuple):
 class NavQuality(NamedTuple):
     """Reliability of the position handed to the guidance. ``reason``: ``ok``, ``blending``,
     ``rejected_fix``, ``uncertain``; ``sigma_m``: 1-sigma horizontal uncertainty (m);
-    ``offset_m``: the correction still being blended in (m)."""
+    ``offset_m``: the corrections still being blended in (m, ``|o|``)."""
 
     reliable: bool
     reason: str
@@ -121,8 +125,8 @@ class NavQuality(NamedTuple):
 
 
 class NavFilter:
-    """The filter (module docstring). Explicit state: ``x`` (4), ``P`` (4 x 4), blending offset ``o``
-    (2) and its remaining time, time ``t`` (s). Not thread-safe (one owner, the navigation loop)."""
+    """The filter (module docstring). Explicit state: ``x`` (4), ``P`` (4 x 4), the corrections being
+    blended in (and their offset ``o``, 2), time ``t`` (s). Not thread-safe (one owner, the navigation loop)."""
 
     def __init__(self, params: NavFilterParams | None = None, p0=(0.0, 0.0), t0: float = 0.0):
         self.params = params if params is not None else NavFilterParams()
@@ -130,7 +134,7 @@ class NavFilter:
         self.x = np.array([float(p0[0]), float(p0[1]), 0.0, 0.0])
         self.P = np.diag([p.sigma_p0 ** 2, p.sigma_p0 ** 2, p.sigma_c0 ** 2, p.sigma_c0 ** 2])
         self.o = np.zeros(2)
-        self.blend_left = 0.0
+        self._ramps: list[tuple[float, float, float]] = []  # (dp_n, dp_e, t applied) being ramped out
         self.t = float(t0)
         self.t_last_reject = -math.inf
         self.t_last_fix = -math.inf
@@ -162,16 +166,20 @@ class NavFilter:
         q_p = p.pos_walk ** 2 * dt + q_extra * dt * dt
         Q = np.diag([q_p, q_p, p.bias_walk ** 2 * dt, p.bias_walk ** 2 * dt])
         self.P = F @ self.P @ F.T + Q
-        # the blending offset ramps linearly to zero
-        if self.blend_left > 0.0:
-            if dt >= self.blend_left:
-                self.o[:] = 0.0
-                self.blend_left = 0.0
-            else:
-                self.o *= 1.0 - dt / self.blend_left
-                self.blend_left -= dt
         self.t += dt
+        self._update_offset()
         self._push()
+
+    def _update_offset(self) -> None:
+        """``o = -sum_i dp_i max(0, 1 - (t - t_i) / blend_s)``: each correction ramps out on its own."""
+        b = self.params.blend_s
+        self._ramps = [r for r in self._ramps if self.t - r[2] < b - 1e-12]
+        o = np.zeros(2)
+        for dn, de, ti in self._ramps:
+            w = 1.0 - (self.t - ti) / b
+            o[0] -= dn * w
+            o[1] -= de * w
+        self.o = o
 
     def _push(self) -> None:
         self._hist.append((self.t, self.x[0], self.x[1]))
@@ -216,9 +224,9 @@ class NavFilter:
         IKH[:, 0:2] -= K
         self.P = IKH @ self.P @ IKH.T + (s * s) * (K @ K.T)
         self.P = 0.5 * (self.P + self.P.T)
-        # keep the output where it was; ramp the new offset out over blend_s
-        self.o -= dx[0:2]
-        self.blend_left = p.blend_s
+        # keep the output where it was; ramp this correction out over blend_s
+        self._ramps.append((float(dx[0]), float(dx[1]), self.t))
+        self._update_offset()
         self.t_last_fix = self.t
         self.n_accepted += 1
         # the history moves with the state (a later delayed fix compares with the corrected track)
@@ -232,8 +240,8 @@ class NavFilter:
         self.P[0:2, :] = 0.0
         self.P[:, 0:2] = 0.0
         self.P[0, 0] = self.P[1, 1] = pr.sigma_p0 ** 2
-        self.o[:] = 0.0
-        self.blend_left = 0.0
+        self.o = np.zeros(2)
+        self._ramps = []
         if t is not None:
             self.t = float(t)
         self._hist.clear()
@@ -264,7 +272,7 @@ class NavFilter:
         p = self.params
         off = float(math.hypot(self.o[0], self.o[1]))
         sig = self.sigma_m
-        if off > p.blend_hold_m:
+        if any(math.hypot(dn, de) > p.blend_hold_m for dn, de, _ in self._ramps):
             return NavQuality(False, "blending", sig, off)
         if self.t - self.t_last_reject < p.reject_hold_s:
             return NavQuality(False, "rejected_fix", sig, off)

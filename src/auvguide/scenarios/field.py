@@ -669,6 +669,41 @@ def _figures(out: Path, day: str, profile: DayProfile, runs: dict[str, Path]) ->
     return files
 
 
+def _nav_figure(out: Path, laws: Sequence[str]) -> list[str]:
+    """beta_hat and the navigation y_e around the surfacing jump, off vs on (run 0 of each law)."""
+    import matplotlib.pyplot as plt
+
+    from auvguide.analysis.backseat_logs import load_run
+
+    rows = [law for law in laws if all((out / "logs" / "nav_filter" / s / law / "run0" / "backseat" / "cycles.csv").exists()
+                                       for s in ("off", "on"))]
+    if not rows:
+        return []
+    fig, axes = plt.subplots(len(rows), 2, figsize=(10.0, 2.3 * len(rows) + 0.8), sharex=True, squeeze=False,
+                             constrained_layout=True)
+    for i, law in enumerate(rows):
+        for s, color in (("off", "tab:red"), ("on", "tab:blue")):
+            d = out / "logs" / "nav_filter" / s / law / "run0"
+            run = load_run(d / "backseat")
+            fix = [e for e in _frontseat_events(d) if e.get("event") == "gps_fix"]
+            t0 = float(fix[0]["t"]) if fix else 0.0
+            a = run.active
+            axes[i, 0].plot(a["t"] - t0, np.degrees(a["beta_hat"]), color=color, lw=1.1, label=f"nav filter + hold {s}")
+            axes[i, 1].plot(a["t"] - t0, a["y_e"], color=color, lw=1.1, label=f"{s}")
+        for ax in axes[i]:
+            ax.axvline(0.0, color="k", lw=0.7, ls=":")
+            ax.axvspan(0.0, AFTER_JUMP_S, color="0.85", zorder=0)
+            ax.grid(alpha=0.3)
+        axes[i, 0].set_ylabel(f"{LAW_LABELS.get(law, law)}\nbeta_hat (deg)")
+        axes[i, 1].set_ylabel("y_e seen (m)")
+    axes[0, 0].legend(fontsize=7)
+    axes[0, 0].set_title("beta_hat around the surfacing fix (t = 0), Day 1 run 0, simulation", fontsize=9)
+    axes[0, 1].set_title("cross-track error the guidance saw (navigation solution)", fontsize=9)
+    for ax in axes[-1]:
+        ax.set_xlabel("t - t_fix (s)  (shaded: the 30 s window)")
+    return [_save(fig, out / "field_nav_filter.png")]
+
+
 def _save(fig, path: Path) -> str:
     import matplotlib.pyplot as plt
 
@@ -819,6 +854,7 @@ def reproduce_field(
             "wall_time_s": time.monotonic() - t0,
         }
         if nav is not None:
+            doc["figures"] = figures + _nav_figure(tmp, laws)
             doc.update({"nav_filter": nav, "nav_filter_detail": nav_detail, "nav_filter_runs": nav_runs,
                         "nav_filter_sensors": NAV_SENSORS, "nav_filter_after_jump_s": AFTER_JUMP_S,
                         "nav_filter_runs_detail": [{k: v for k, v in r.items() if k != "log_dir"} for r in nav_records]})
