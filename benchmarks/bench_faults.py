@@ -5,8 +5,8 @@ Each row starts ``auvguide frontseat-sim`` and ``auvguide backseat`` as separate
 the monotonic clock both processes stamp on their events (``t_mono``; CLOCK_MONOTONIC is shared by
 every process of the machine) or, in lockstep rows, from the simulated clock. Printed per row: the
 limit, the measured detection time (from the fault to the watchdog trip), the bound it must meet
-(limit + one cycle, plus the rate window for ``cycle_rate`` and one GPS period for
-``clock_mismatch``), and the time until the safe action was seen by the frontseat.
+(limit + one cycle, plus the rate window for ``cycle_rate``; two windows of ``clock_window_s``
+plus a GPS period each for ``clock_mismatch``), and the time until the safe action was seen by the frontseat.
 
     python3 benchmarks/bench_faults.py [--only nav_timeout,cycle_rate,...]
 
@@ -144,7 +144,7 @@ def row_clock(d: Path):
     det = (trip["t_wall"] - gps0) * 10.0
     arrive = first(fs.events(), "omstop")["t_mono"] - trip["t_mono"]
     return ("clock_mismatch (frontseat 1x, backseat 10x)", trip["reason"], 20.0, det,
-            20.0 + 1.0 / trip["ratio"] + DT, f"ratio {trip['ratio']:.3f}; stop obeyed {arrive:.3f} s after the trip")
+            2 * (10.0 + 1.0 / trip["ratio"]) + DT, f"ratio {trip['ratio']:.3f}; stop obeyed {arrive:.3f} s after the trip")
 
 
 def row_log(d: Path):
@@ -158,6 +158,17 @@ def row_log(d: Path):
     reason = "log_failed" if "log_failed" in p.err else f"exit {p.returncode}: {p.err.strip()[:60]}"
     return ("log_failed (RLIMIT_FSIZE 64 kB, lockstep)", reason, 0.0, 0.0, DT,
             f"stop obeyed at t = {stop_t:.1f} s, {stop_t - last * DT:.2f} s after the last row (tick {last})")
+
+
+def row_attitude(d: Path):
+    fs = Frontseat(d, "--lockstep", "--time-scale", "20", "--faults", "compass_off_at=30")
+    backseat(fs.url, mission(d / "m.toml", action='"stop"', exit_after_s="2.0"), d / "bs", "--lockstep",
+             "--time-scale", "20")
+    fs.stop()
+    trip = first(events(d / "bs"), "watchdog")
+    stop_t = first(fs.events(), "omstop")["t"]
+    return ("attitude_timeout ($C silent from 30 s, lockstep)", trip["reason"], 2.0, trip["age_s"], 2.0 + DT,
+            f"stop obeyed {stop_t - trip['tick'] * DT:.2f} s (simulated) after the trip tick")
 
 
 def row_guidance(d: Path):
@@ -176,16 +187,25 @@ def row_guidance(d: Path):
 
 
 def row_stall(d: Path):
-    fs = Frontseat(d, "--lockstep", "--time-scale", "20", "--faults", "stall_at=10", pty=True)
+    fs = Frontseat(d, "--lockstep", "--time-scale", "20", "--faults", "stall_at=40", pty=True)
     backseat(fs.url, mission(d / "m.toml", loop_timeout_s="4.0", nav_timeout_s="20.0", exit_after_s="2.0",
-                             clock_window_s="1000.0"), d / "bs", "--time-scale", "20", "--reconnect-s", "0.2")
+                             clock_window_s="1000.0", startup_timeout_s="600.0", rate_alarm_s="600.0"), d / "bs",
+             "--time-scale", "20",
+             "--reconnect-s", "0.2")
+    time.sleep(1.5)  # the frontseat's last command expires 5 s (simulated) after it stopped reading
     fs.stop()
     trip = first(events(d / "bs"), "watchdog")
     fe = fs.events()
     exp = [e for e in fe if e["event"] == "command_expired"]
-    act = f"handback: the frontseat's command expired {exp[0]['t_mono'] - trip['t_mono']:.2f} s (wall) after the trip" \
-        if exp else "handback: no expiry seen"
-    return ("loop_stalled (pty input stall, 20x)", trip["reason"], 4.0, trip["stalled_s"], 4.0 + 20 * 0.02 + DT, act)
+    if not exp:
+        act = "handback: no command expiry in the frontseat's log (arrival not measured for this row)"
+    else:
+        dt = exp[0]["t_mono"] - trip["t_mono"]
+        act = (f"handback: the frontseat's command expired {dt:.2f} s (wall) after the trip" if dt >= 0 else
+               f"handback: the frontseat (not reading) let the last command expire {-dt:.2f} s (wall) before "
+               f"the trip; the blocked write is what the trip detects")
+    return ("loop_stalled (pty input stall, 20x)", trip["reason"], 4.0, trip.get("stalled_s", float("nan")),
+            4.0 + 20 * 0.02 + DT, act)
 
 
 def row_gate(d: Path):
@@ -199,7 +219,7 @@ def row_gate(d: Path):
             f"{len(rej)} of {len(fe)} rejected; mission exit {p.returncode}")
 
 
-ROWS = {"nav_timeout": row_nav_timeout, "cycle_rate": row_cycle_rate, "clock_mismatch": row_clock,
+ROWS = {"nav_timeout": row_nav_timeout, "attitude_timeout": row_attitude, "cycle_rate": row_cycle_rate, "clock_mismatch": row_clock,
         "log_failed": row_log, "guidance_failed": row_guidance, "loop_stalled": row_stall, "gate": row_gate}
 
 
@@ -215,7 +235,7 @@ def main() -> int:
         with tempfile.TemporaryDirectory() as tmp:
             t0 = time.monotonic()
             fault, reason, limit, det, bound, action = ROWS[n](Path(tmp))
-            ok = det <= bound + 1e-9
+            ok = det <= bound + 1e-9  # (NaN: the row tripped another reason: not ok)
             ok_all &= ok
             print(f"{fault:<46} {reason:<16} {limit:>7.2f} {det:>8.3f} {bound:>7.2f}  {'yes' if ok else 'NO '} "
                   f"{action}  [{time.monotonic() - t0:.0f} s]", flush=True)

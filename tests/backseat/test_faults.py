@@ -66,7 +66,7 @@ def test_stop_decided_while_the_link_is_down_reaches_the_frontseat_when_it_retur
     # (the clock check is the subject of its own test; a simulator that lags under load and then
     # catches up must not trip it here: its window is made longer than the run)
     mission = write_mission(tmp_path / "m.toml", law="afxtlos", mode="oms", action='"stop"', nav_timeout_s="2.0",
-                            exit_after_s="12.0", clock_window_s="1000.0", loop_timeout_s="10.0", rate_alarm_s="60.0")
+                            exit_after_s="12.0", clock_window_s="1000.0", loop_timeout_s="10.0", rate_alarm_s="60.0", startup_timeout_s="300.0")
     log = tmp_path / "bs"
     res = run_backseat(fs.url, mission, log, "--time-scale", str(scale), "--reconnect-s", "0.1", "--quiet",
                        timeout=180)
@@ -145,7 +145,7 @@ def test_a_backseat_at_another_time_scale_trips_clock_mismatch(tmp_path, frontse
     # (a 10x loop runs at 50 Hz of wall time: the loop and rate limits are widened so that a loaded
     # machine does not trip them first; they have their own tests)
     mission = write_mission(tmp_path / "m.toml", law="afxtlos", mode="oms", action='"stop"', nav_timeout_s="5.0",
-                            exit_after_s="2.0", loop_timeout_s="10.0", rate_alarm_s="60.0")
+                            exit_after_s="2.0", loop_timeout_s="10.0", rate_alarm_s="60.0", startup_timeout_s="300.0")
     log = tmp_path / "bs"
     res = run_backseat(fs.url, mission, log, "--time-scale", "10", "--quiet", timeout=120)
     assert res.returncode == 1, res.stdout + res.stderr
@@ -154,10 +154,11 @@ def test_a_backseat_at_another_time_scale_trips_clock_mismatch(tmp_path, frontse
     trip = _one(run.events, "watchdog")
     assert trip["reason"] == "clock_mismatch" and 0.05 < trip["ratio"] < 0.15
     gps = [r for r in raw_lines(log) if r[2] == "<" and r[3].startswith("$GPRMC")]
-    # within two 10 s windows plus one GPS period (1 s of frontseat time = 1 / ratio backseat s) and a
-    # cycle (+ 1 s of backseat time = 0.1 s of wall time for the processes' scheduling)
+    # two verdicts, each at the first GPS sample at least one 10 s window after the previous one
+    # (samples every 1 s of frontseat time = 1 / ratio backseat s), and a cycle (+ 1 s of backseat
+    # time = 0.1 s of wall time for the processes' scheduling)
     waited = (trip["t_wall"] - float(gps[0][0])) * 10.0
-    assert 2 * 10.0 <= waited <= 2 * 10.0 + 1.0 / trip["ratio"] + DT + 1.0, waited
+    assert 2 * 10.0 <= waited <= 2 * (10.0 + 1.0 / trip["ratio"]) + DT + 1.0, waited
     stop = _one(fs.events(), "omstop")
     assert 0.0 < stop["t_mono"] - trip["t_mono"] <= 0.3
 
@@ -225,7 +226,7 @@ def test_impossible_fixes_are_rejected_counted_and_logged(tmp_path, frontseat):
 @pytest.mark.slow
 def test_a_second_backseat_on_the_same_device_is_refused(tmp_path, frontseat):
     fs = frontseat("--time-scale", "5", pty=True)
-    mission = write_mission(tmp_path / "m.toml", law="afxtlos", mode="oms", clock_window_s="1000.0", loop_timeout_s="10.0", rate_alarm_s="60.0")
+    mission = write_mission(tmp_path / "m.toml", law="afxtlos", mode="oms", clock_window_s="1000.0", loop_timeout_s="10.0", rate_alarm_s="60.0", startup_timeout_s="300.0")
     first = _popen_backseat(fs.url, mission, tmp_path / "bs1", "--time-scale", "5", "--quiet")
     try:
         _wait_for(lambda: _rows(tmp_path / "bs1") > 10, "10 cycles", first)
@@ -242,3 +243,42 @@ def test_a_second_backseat_on_the_same_device_is_refused(tmp_path, frontseat):
     finally:
         first.send_signal(signal.SIGTERM)
         first.communicate(timeout=30)
+
+
+@pytest.mark.slow
+def test_a_silent_compass_trips_attitude_timeout_and_the_stop_arrives(tmp_path, frontseat):
+    # $C stops at t = 30 s; $OSI keeps coming. Lockstep at 20x (ages on the simulated clock).
+    fs = frontseat("--lockstep", "--time-scale", "20", "--faults", "compass_off_at=30")
+    mission = write_mission(tmp_path / "m.toml", law="afxtlos", mode="oms", action='"stop"', exit_after_s="2.0")
+    log = tmp_path / "bs"
+    res = run_backseat(fs.url, mission, log, "--lockstep", "--time-scale", "20", "--quiet")
+    assert res.returncode == 1, res.stdout + res.stderr
+    run = load_run(log)
+    trip = _one(run.events, "watchdog")
+    assert trip["reason"] == "attitude_timeout"
+    last_c = max(int(r[1]) for r in raw_lines(log) if r[2] == "<" and r[3].startswith("$C"))
+    # the first tick whose attitude is older than the 2.0 s limit: 2.2 s after the last $C at 5 Hz
+    assert (trip["tick"] - last_c) * DT == pytest.approx(2.2)
+    assert 2.0 < trip["age_s"] <= 2.0 + DT + 1e-9
+    c = run.cycles
+    assert c.loc[c["tick"] == trip["tick"] - 1, "nav_age"].iloc[0] <= DT  # the position was fresh
+    stop = _one(fs.events(), "omstop")
+    assert stop["t"] <= (trip["tick"] + 1) * DT + 1e-6
+
+
+@pytest.mark.slow
+def test_a_first_fix_far_from_the_first_waypoint_refuses_the_start(tmp_path, frontseat):
+    # the vehicle is launched 1.1 km north of the mission (a wrong mission file, a wrong origin)
+    fs = frontseat("--lockstep", "--time-scale", "20", "--origin", "40.4337,-86.9212")
+    mission = write_mission(tmp_path / "m.toml", law="afxtlos", mode="oms")
+    log = tmp_path / "bs"
+    res = run_backseat(fs.url, mission, log, "--lockstep", "--time-scale", "20", "--quiet")
+    assert res.returncode == 1, res.stdout + res.stderr
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and "start_refused" in lines[0] and "max_start_distance_m = 500 m" in lines[0]
+    assert "first fix is 11" in lines[0]  # 1110 m
+    run = load_run(log)
+    assert run.events_of("start_refused") and not run.events_of("navigation")
+    sent = [r for r in raw_lines(log) if r[2] == ">" and not r[3].startswith("$OSD")]
+    assert sent == []  # nothing was ever commanded
+    assert not [e for e in fs.events() if e["event"] == "servo_mode"]
