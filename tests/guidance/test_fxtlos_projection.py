@@ -1,6 +1,6 @@
 """The adaptive laws' estimates never leave the projection bound, for any error sequence and steps.
 
-Forward Euler with the smooth projection (eq. AFxTLOS-projection): each step changes an estimate by
+Forward Euler with the smooth projection (eq. (27)): each step changes an estimate by
 at most ``delta = dt gamma Delta`` (``|Delta tau / sqrt(Delta^2 + tau^2)| < Delta``). By induction:
 
 * always ``|hat| <= M + epsilon + delta_max`` (once beyond ``M_hat = M + epsilon`` the outward update is
@@ -75,7 +75,7 @@ def case(draw, tight: bool):
         lim = []
         for M, g, D in ((M_alpha, g_v, Dv_max), (M_beta, g_h, Dh_max)):
             cap = eps * (2 * M + eps) / (2 * M + 2 * eps)
-            lim.append(cap / (g * D) if g > 0 else 1.0)
+            lim.append(cap / (g * D) if g * D > 0 else 1.0)  # g * D underflows to 0 for a subnormal g
         dt_max = min(1.0, min(lim))
         dts = draw(st.lists(st.floats(dt_max * 1e-3, dt_max), min_size=n, max_size=n))
     else:

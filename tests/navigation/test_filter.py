@@ -144,3 +144,12 @@ def test_gps_noise_at_the_surface_is_blended_without_a_flag_and_each_correction_
         g.predict(0.2, (0.0, 0.0))
     # t = 10 s: the first ramp is done, the second half-way
     assert g.output[0] == pytest.approx(g.position[0] - 0.5 * d2, abs=1e-9) and d1 > 4.9
+
+
+def test_rzyx_is_a_rotation_and_matches_the_horizontal_helper():
+    from auvguide.navigation.filter import rzyx
+
+    R = rzyx(0.1, -0.2, 2.0)
+    assert np.allclose(R @ R.T, np.eye(3)) and np.linalg.det(R) == pytest.approx(1.0)
+    v = R @ np.array([1.2, 0.3, -0.1])
+    assert tuple(v[:2]) == pytest.approx(body_to_ned_horizontal(1.2, 0.3, -0.1, 0.1, -0.2, 2.0))

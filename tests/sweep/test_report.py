@@ -136,10 +136,12 @@ def test_default_figures_leave_out_the_bookkeeping_keys():
         "settling_time_cross_track_s", "settling_time_vertical_track_s", "n_missed_waypoints",
         "tv_delta_r_rad", "tv_delta_s_rad", "tv_psi_d_rad", "tv_theta_d_rad",
         "rms_delta_r_rad", "rms_delta_s_rad", "rms_rate_psi_d_rad_s", "rms_rate_theta_d_rad_s", "rms_theta_d_rad",
+        "fin_activity_delta_r_rad", "fin_activity_delta_s_rad", "t_saturated_delta_r_s", "t_saturated_delta_s_s",
+        "energy_propulsive_J", "energy_shaft_J",
     ]
     left_out = set(available) - set(chosen)
     assert left_out == {"completed", "t_complete_s", "t_end_s", "t_first_miss_s", "accepted_all", "span_start_s",
-                        "span_end_s", "n_samples", "n_crab_samples", "diverged"}
+                        "span_end_s", "n_samples", "n_crab_samples", "diverged", "propulsive_efficiency"}
     assert figure_metrics(["b_x", "a_y"]) == []  # another task's metrics: choose with metrics=...
 
 
@@ -190,3 +192,62 @@ def test_cli_report(grid_sweep, capsys):
     assert main(["sweep-report", str(grid_sweep / "nope")]) == 2
     with pytest.raises(ConfigError):
         sweep_report(grid_sweep / "nope")
+
+
+def test_every_markdown_table_of_the_report_renders(grid_sweep):
+    # Parsed with a CommonMark + GFM-tables parser: each table of each .md file is a real table, and
+    # every body row has as many cells as its header (a stray pipe or newline would break a row).
+    from markdown_it import MarkdownIt
+
+    from auvguide.sweep.report import markdown_table
+
+    rep = sweep_report(grid_sweep)
+    md = MarkdownIt("commonmark").enable("table")
+    expected = {"runs_by_law.md": 1, "summary_by_law.md": 1, "summary_by_param.md": 1, "best.md": 1}
+    for path in rep.files:
+        if path.suffix != ".md":
+            continue
+        tokens = md.parse(path.read_text(encoding="utf-8"))
+        tables = [i for i, t in enumerate(tokens) if t.type == "table_open"]
+        assert len(tables) >= expected.get(path.name, 1), path.name
+        _assert_rectangular(tokens)
+    # Cells with pipes and line breaks stay one cell.
+    tricky = pd.DataFrame({"a|b": ["x|y", "two\nlines"], "n": [1.5, float("nan")]})
+    tokens = md.parse(markdown_table(tricky))
+    _assert_rectangular(tokens)
+    cells = [t.content for t in tokens if t.type == "inline"]
+    assert cells == ["a|b", "n", "x|y", "1.5", "two lines", ""]
+
+
+def _assert_rectangular(tokens) -> None:
+    width = None
+    for t in tokens:
+        if t.type == "table_open":
+            width, row = None, 0
+        elif t.type == "tr_open":
+            row = 0
+        elif t.type in ("th_open", "td_open"):
+            row += 1
+        elif t.type == "tr_close":
+            width = row if width is None else width
+            assert row == width, "a row with a different number of cells"
+
+
+def test_report_directory_must_be_new_empty_or_a_reports(grid_sweep, tmp_path, capsys):
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "keep.txt").write_text("a user's file")
+    assert main(["sweep-report", str(grid_sweep), "--out", str(mine)]) == 2
+    (line,) = capsys.readouterr().err.splitlines()
+    assert line.startswith("auvguide: error: out: ") and "holds no sweep report" in line
+    assert [p.name for p in mine.iterdir()] == ["keep.txt"]
+    # A bad --metrics is refused before anything is made.
+    new = tmp_path / "new"
+    assert main(["sweep-report", str(grid_sweep), "--out", str(new), "--metrics", "nosuch*"]) == 2
+    assert not new.exists()
+    # An earlier report's directory is rewritten, file by file, and nothing is left staged.
+    assert main(["sweep-report", str(grid_sweep), "--out", str(new), "--metrics", "rmse_cross_track_m"]) == 0
+    first = (new / "report.md").read_text()
+    assert main(["sweep-report", str(grid_sweep), "--out", str(new), "--metrics", "rmse_cross_track_m"]) == 0
+    assert (new / "report.md").read_text() == first
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]

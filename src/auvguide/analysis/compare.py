@@ -257,13 +257,19 @@ def run_names(paths: Sequence[str | Path]) -> list[str]:
 def analyze(paths: Sequence[str | Path], out_dir=None, *, mission=None, surface_depth_m: float = SURFACE_DEPTH_M,
             switch_window_s: float = SWITCH_WINDOW_S, figures: bool = True) -> dict:
     """Analyse ``paths`` against the plan of ``mission`` (a :class:`~auvguide.backseat.mission.MissionConfig`
-    or a mission file path; default: the first run's logged plan and origin). With ``out_dir``: writes
+    or a mission file path; default: the first run's logged plan and origin). With ``out_dir`` (a path,
+    checked first as :func:`auvguide.scenarios.output.check_output_dir` does, or a checked ``OutputDir``): writes
     ``errors.csv``, ``summary.json``, ``summary.md``, ``plan_tracks.geojson``, ``plan_tracks.kml`` and the
     figures, all or nothing. Returns the summary document."""
     from auvguide.backseat.geodesy import LocalFrame
 
     if not paths:
         raise ConfigError("log", "at least one log")
+    od = None
+    if out_dir is not None:
+        from auvguide.scenarios.output import OutputDir, check_output_dir
+
+        od = out_dir if isinstance(out_dir, OutputDir) else check_output_dir(out_dir, "analyze")
     runs = [RunInput(n, load_any(p)) for n, p in zip(run_names(paths), paths)]
     if mission is not None and not hasattr(mission, "waypoints_ned"):
         from auvguide.backseat.mission import load_mission
@@ -298,11 +304,9 @@ def analyze(paths: Sequence[str | Path], out_dir=None, *, mission=None, surface_
         }
     table = pd.concat(tables, ignore_index=True)
     summary["table"] = table
-    if out_dir is None:
+    if od is None:
         return summary
-    from auvguide.scenarios.output import staged_output
-
-    with staged_output(out_dir) as tmp:
+    with od.staged() as tmp:
         table.to_csv(tmp / "errors.csv", index=False, float_format="%.6g")
         doc = {k: v for k, v in summary.items() if k != "table"}
         files = ["errors.csv", "summary.json", "summary.md"]

@@ -265,7 +265,7 @@ class FrontseatSim:
 
     def _sense(self) -> None:
         """Sample the sensors (every DVL period) and integrate the frontseat's dead reckoning (every step)."""
-        from auvguide.core.rotations import Rzyx
+        from auvguide.navigation.filter import rzyx as Rzyx
 
         c, x, f = self.cfg, self.x, self.cfg.faults
         if self.step_n % c.dvl_every == 0:

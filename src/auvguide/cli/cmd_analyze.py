@@ -22,11 +22,13 @@ def register(sub) -> None:
     p.add_argument("--smooth-s", type=float, default=0.0, help="moving average (s) of the measured crab angles")
     p.add_argument("--csv", help="write the per-leg table of all runs to this CSV file")
     p.add_argument("--no-figures", action="store_true", help="with --out: tables and exports only")
+    p.add_argument("--force", action="store_true",
+                   help="write into a directory that holds other files (files of the same name are replaced)")
     p.set_defaults(func=run)
 
 
-def _check(args) -> None:
-    """Every input checked before any work (exit 2, one line naming the option)."""
+def _check(args):
+    """Every input checked before any work (exit 2, one line naming the option); the checked output directory."""
     from auvguide.core.errors import ConfigError
 
     if not (math.isfinite(args.smooth_s) and args.smooth_s >= 0):
@@ -36,14 +38,13 @@ def _check(args) -> None:
             raise ConfigError("LOG", f"{d}: no such file or directory")
     if args.mission and not Path(args.mission).is_file():
         raise ConfigError("--mission", f"{args.mission}: no such file")
-    if args.out:
-        o = Path(args.out)
-        if o.exists() and not o.is_dir():
-            raise ConfigError("--out", f"{o} exists and is not a directory")
-        if o.is_dir() and any(o.iterdir()) and not (o / "summary.json").exists():
-            raise ConfigError("--out", f"{o} is not empty and was not written by auvguide analyze; choose another")
     if args.csv and Path(args.csv).is_dir():
         raise ConfigError("--csv", f"{args.csv} is a directory")
+    if args.out:
+        from auvguide.scenarios.output import check_output_dir
+
+        return check_output_dir(args.out, "analyze", force=args.force, argv="auvguide analyze")
+    return None
 
 
 def run(args) -> int:
@@ -52,13 +53,13 @@ def run(args) -> int:
     from auvguide.analysis.backseat_logs import crab_comparison
     from auvguide.analysis.compare import analyze, load_any, run_names
 
-    _check(args)
+    od = _check(args)
     mission = None
     if args.mission:
         from auvguide.backseat.mission import load_mission
 
         mission = load_mission(args.mission)
-    summary = analyze(args.logdirs, args.out, mission=mission, figures=not args.no_figures)
+    summary = analyze(args.logdirs, od, mission=mission, figures=not args.no_figures)
     table = summary["table"]
     for name, p in zip(run_names(args.logdirs), args.logdirs):
         r = load_any(p)

@@ -289,3 +289,15 @@ def body_to_ned_horizontal(u: float, v: float, w: float, phi: float, theta: floa
     vn = cpsi * cth * u + (cpsi * sth * sphi - spsi * cphi) * v + (spsi * sphi + cpsi * cphi * sth) * w
     ve = spsi * cth * u + (cpsi * cphi + sphi * sth * spsi) * v + (spsi * sth * cphi - cpsi * sphi) * w
     return vn, ve
+
+
+def rzyx(phi: float, theta: float, psi: float) -> np.ndarray:
+    """Rotation matrix body -> NED of zyx Euler angles (rad), Fossen (2021) eq. (2.18)."""
+    cphi, sphi = math.cos(phi), math.sin(phi)
+    cth, sth = math.cos(theta), math.sin(theta)
+    cpsi, spsi = math.cos(psi), math.sin(psi)
+    return np.array([
+        [cpsi * cth, -spsi * cphi + cpsi * sth * sphi, spsi * sphi + cpsi * cphi * sth],
+        [spsi * cth, cpsi * cphi + sphi * sth * spsi, -cpsi * sphi + sth * spsi * cphi],
+        [-sth, cth * sphi, cth * cphi],
+    ])
