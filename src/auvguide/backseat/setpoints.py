@@ -73,6 +73,9 @@ class GuidanceSource:
         self._wp = waypoints_ned
         self._policy = policy
         self.runner = GuidanceRunner(law, waypoints_ned, policy, params=params)
+        # fault-tolerant hold inputs (docs/navigation.md), set by the driver before each tick
+        self.nav_reliable = True
+        self.saturated = (False, False)
 
     def warm_up(self, dt: float) -> None:
         """Compile the law's kernel (numba) on a throw-away runner."""
@@ -85,7 +88,7 @@ class GuidanceSource:
 
     def setpoints(self, sol: NavSolution, tick: int, dt: float) -> Setpoints:
         crab = (sol.alpha, sol.beta) if self.needs_crab else None
-        out = self.runner.update(sol.p_ned, dt, crab=crab)
+        out = self.runner.update(sol.p_ned, dt, crab=crab, nav_reliable=self.nav_reliable, saturated=self.saturated)
         return Setpoints(psi_d=out.command.psi_d, theta_d=out.command.theta_d, speed=self.speed,
                          k_active=int(out.k_active), completed=bool(self.runner.completed),
                          diagnostics=out.diagnostics._asdict())
