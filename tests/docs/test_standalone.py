@@ -1,9 +1,8 @@
 """The project stands alone: no pointer to material a user does not have, the paper cited by equation number.
 
 Scanned: the package source, the catalogue, docs/*.md, and what `auvguide list` and `auvguide
-example-config` print. The backseat, sweep and analysis packages and their pages (docs/backseat.md,
-docs/sweep.md, docs/field.md) are left out of the scan until their owners have rewritten them
-(OWNED_ELSEWHERE below): shrink that set, never grow it.
+example-config` print. Every package (the ROS nodes, backseat, sweep and analysis included), every page of docs/ and the
+README are scanned; OWNED_ELSEWHERE stays empty.
 """
 
 from __future__ import annotations
@@ -17,8 +16,7 @@ from tests.cli.helpers import cli
 
 ROOT = Path(__file__).resolve().parents[2]
 PKG = ROOT / "src" / "auvguide"
-OWNED_ELSEWHERE = {"src/auvguide/backseat", "src/auvguide/sweep", "src/auvguide/analysis",
-                   "docs/backseat.md", "docs/sweep.md", "docs/field.md"}
+OWNED_ELSEWHERE: set[str] = set()  # every package and page is scanned
 
 #: The paper's equation labels (its LaTeX source), which mean nothing to a reader of the PDF.
 LABELS = ("eom-kinematics", "Uh_1", "ze_1", "FxTLOS-guidance", "AFxTLOS-adaptation", "AFxTLOS-projection",
@@ -30,7 +28,7 @@ POINTERS = (r"\.\./shared", r"\bshared/(docs|paper|reference)", r"\bthe notes\b"
 
 def files():
     out = [p for p in PKG.rglob("*.py")] + list((PKG / "scenarios" / "catalogue").glob("*.toml"))
-    out += sorted((ROOT / "docs").glob("*.md")) + [ROOT / "CITATION.cff"]
+    out += sorted((ROOT / "docs").glob("*.md")) + [ROOT / "CITATION.cff", ROOT / "README.md"]
     return [p for p in out if not any(str(p.relative_to(ROOT)).startswith(o) for o in OWNED_ELSEWHERE)]
 
 

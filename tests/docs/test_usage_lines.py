@@ -46,10 +46,10 @@ class Rule:
 
 
 RULES = (
-    Rule(r"^pip install -e '\.\[test\]' && ", "rewrite",
+    Rule(r"^pip install -e '\.\[test(,ros)?\]' && ", "rewrite",
          "installing would change the test environment (the package is installed); the command after && runs",
-         sub=((r"^pip install -e '\.\[test\]' && ", ""),)),
-    Rule(r"^auvguide frontseat-sim --listen 127\.0\.0\.1:\d+ &", "peer",
+         sub=((r"^pip install -e '\.\[test(,ros)?\]' && ", ""),)),
+    Rule(r"^auvguide frontseat-sim --listen 127\.0\.0\.1:\d+( [^&]*)? &", "peer",
          "the simulated frontseat is a server: started in the background, stopped after the last line"),
     Rule(r"auvguide reproduce field --runs 4 ", "rewrite",
          "a long run (4 missions per day and law, about two minutes): run with the default, one mission per "

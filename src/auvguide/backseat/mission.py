@@ -150,8 +150,8 @@ class GateConfig:
 
 @dataclass(frozen=True)
 class OmpConfig:
-    """``omp`` mode: the backseat's own heading and pitch PIDs (paper eqs. (horizontal_pid),
-    (vertical_pid), derivative on the rate error) and the byte mapping of fins and motor.
+    """``omp`` mode: the backseat's own heading and pitch PIDs (paper eqs. (38) and
+    (37), derivative on the rate error) and the byte mapping of fins and motor.
 
     Fin bytes: ``128 + round(127 * delta / fin_max)`` (controller sign, ``delta_s > 0`` nose down;
     ``rudder_sign``/``stern_sign`` flip the byte direction for a vehicle wired the other way).
@@ -501,7 +501,7 @@ def example_config(law: str = "afxtlos", mode: str = "oms") -> str:
 [mission]
 name = "field-straight"
 speed_mps = 1.5              # commanded speed through the water (OMS speed is sent in knots)
-acceptance_radius_m = 5.0    # waypoint acceptance sphere (paper eq. wpt_acceptance_R)
+acceptance_radius_m = 5.0    # waypoint acceptance sphere (paper eq. (40))
 switching = "sphere-or-passed-end"  # auvguide.paths.switching policy: the sphere, or passing the leg's end
 geodesy = "ltp"              # exact WGS-84 local tangent plane (or "flat-earth"; see docs/backseat.md)
 max_leg_m = 2000.0           # a longer leg is refused (a sign or digit error in a waypoint)
