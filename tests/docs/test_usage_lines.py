@@ -55,9 +55,12 @@ RULES = (
          "a long run (4 missions per day and law, about two minutes): run with the default, one mission per "
          "day and law (the README's `auvguide reproduce field --out out/field`)",
          sub=((r"--runs 4 ", ""),)),
-    Rule(r"--scheduler tcp://scheduler\.example\.org:8786", "elsewhere",
-         "names a remote cluster; the same command against a real local Dask scheduler and worker is run by",
-         test="tests/sweep/test_dask.py", needle="--scheduler"),
+    Rule(r"--scheduler tcp://127\.0\.0\.1:8786", "elsewhere",
+         "needs a Dask scheduler listening on 127.0.0.1:8786; the same command against a real local scheduler and "
+         "workers is run by", test="tests/sweep/test_dask.py", needle="--scheduler"),
+    Rule(r"--scheduler tls://scheduler\.example\.org:8786", "elsewhere",
+         "names a remote TLS cluster; the same command against a real TLS scheduler and worker on 127.0.0.1, with "
+         "certificates made by the test, is run by", test="tests/sweep/test_scheduler.py", needle="--tls-ca-file"),
 )
 
 #: The frontseat port of the docs (4001) is replaced by a free port in every line (tests may run in parallel).

@@ -71,12 +71,12 @@ def test_bringup_bag_read_back_by_analyze(tmp_path):
     out = subprocess.run(PY + ["analyze", str(bag), str(log), "--csv", str(tmp_path / "legs.csv")],
                          capture_output=True, text=True, timeout=120, env=child_env(tmp_path))
     assert out.returncode == 0, out.stdout + out.stderr
-    assert "per-leg track errors" in out.stdout and "completed" in out.stdout
-    legs = pd.read_csv(tmp_path / "legs.csv")
-    from_bag = legs[legs["run"] == str(bag)].set_index("leg")
-    from_log = legs[legs["run"] == str(log)].set_index("leg")
-    assert list(from_bag.index) == ["0", "1", "2", "all"]
-    cols = ["n", "mae_y_e", "rmse_y_e", "mae_z_e", "rmse_z_e", "max_abs_y_e", "rmse_alpha_hat", "rmse_beta_hat"]
+    assert "errors against the plan" in out.stdout and "crab angles vs measured" in out.stdout
+    legs = pd.read_csv(tmp_path / "legs.csv", dtype={"leg": str, "run": str})
+    from_bag = legs[legs["run"] == bag.name].set_index("leg")  # runs are named by their path's last part
+    from_log = legs[legs["run"] == log.name].set_index("leg")
+    assert list(from_bag.index) == ["0", "1", "2", "all"] and list(from_log.index) == list(from_bag.index)
+    cols = ["n", "duration_s", "mean_h_m", "rms_h_m", "mean_v_m", "rms_v_m"]
     # the bag and the backseat log of the same run give the same tables
     assert np.allclose(from_bag[cols].to_numpy(float), from_log[cols].to_numpy(float), rtol=1e-9, atol=1e-12)
     # ... and a ROS 1 bag with the same messages too

@@ -257,7 +257,7 @@ def run_names(paths: Sequence[str | Path]) -> list[str]:
 def analyze(paths: Sequence[str | Path], out_dir=None, *, mission=None, surface_depth_m: float = SURFACE_DEPTH_M,
             switch_window_s: float = SWITCH_WINDOW_S, figures: bool = True) -> dict:
     """Analyse ``paths`` against the plan of ``mission`` (a :class:`~auvguide.backseat.mission.MissionConfig`
-    or a mission file path; default: the first run's logged plan and origin). With ``out_dir`` (a path,
+    or a mission file path; default: the logged plan and origin of the first run that has one). With ``out_dir`` (a path,
     checked first as :func:`auvguide.scenarios.output.check_output_dir` does, or a checked ``OutputDir``): writes
     ``errors.csv``, ``summary.json``, ``summary.md``, ``plan_tracks.geojson``, ``plan_tracks.kml`` and the
     figures, all or nothing. Returns the summary document."""
@@ -279,9 +279,10 @@ def analyze(paths: Sequence[str | Path], out_dir=None, *, mission=None, surface_
         wp = np.asarray(mission.waypoints_ned(), dtype=float)
         frame = mission.frame
     else:
-        meta = runs[0].run.meta
-        if "waypoints_ned" not in meta:
+        planned = [ri for ri in runs if "waypoints_ned" in ri.run.meta]  # a ROS bag carries no plan
+        if not planned:
             raise ConfigError("--mission", f"{runs[0].run.path}: the log has no plan; give the mission file")
+        meta = planned[0].run.meta
         wp = np.asarray(meta["waypoints_ned"], dtype=float)
         org = meta.get("origin")
         frame = LocalFrame(float(org[0]), float(org[1]), projection=meta.get("geodesy", "flat-earth")) if org else None
