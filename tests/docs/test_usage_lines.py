@@ -58,6 +58,9 @@ RULES = (
     Rule(r"--scheduler tcp://127\.0\.0\.1:8786", "elsewhere",
          "needs a Dask scheduler listening on 127.0.0.1:8786; the same command against a real local scheduler and "
          "workers is run by", test="tests/sweep/test_dask.py", needle="--scheduler"),
+    Rule(r"--scheduler tls://SCHEDULER_HOST:8786", "elsewhere",
+         "a template (SCHEDULER_HOST is the user's host); the same command against a real TLS scheduler on "
+         "127.0.0.1 is run by", test="tests/sweep/test_scheduler.py", needle="--tls-cert"),
     Rule(r"--scheduler tls://scheduler\.example\.org:8786", "elsewhere",
          "names a remote TLS cluster; the same command against a real TLS scheduler and worker on 127.0.0.1, with "
          "certificates made by the test, is run by", test="tests/sweep/test_scheduler.py", needle="--tls-ca-file"),
