@@ -182,3 +182,32 @@ def test_dask_call_that_never_returns_is_given_up(tmp_path, dask_cluster):
     assert row.status == "failed" and row.error.startswith("timeout: no result within ")
     assert "did not return; worker tcp://127.0.0.1:" in row.error  # the stuck worker's address
     assert 1.5 <= row.wall_time_s < 5.0  # given up after grace + S, before the run's 5 s hang ended
+
+
+def test_closing_with_calls_pending_lets_the_process_exit(dask_cluster):
+    # Closing the client cancels the calls still queued, which runs their done callbacks in Dask's
+    # callback thread; the interpreter joins that thread at exit. A callback that waited there for
+    # the call's value (a sync on the client's stopped event loop) hung the process for ever after
+    # the sweep had ended (seen as `auvguide sweep` printing its error and never exiting). A race:
+    # this caught the old code in about one run of three.
+    child = f"""
+import operator, time
+from auvguide.sweep import DaskExecutor
+
+for _ in range(5):  # each round has a chance to close while a callback waits on the loop
+    ex = DaskExecutor({dask_cluster!r})
+    first = ex.submit(operator.add, 1, 2)
+    handles = [ex.submit(operator.add, i, 1) for i in range(100)] + [ex.submit(time.sleep, 0.2) for _ in range(20)]
+    ex.wait([first], timeout=30)
+    assert ex.result(first) == 3
+    ex.close(cancel=True)
+print("closed", flush=True)
+"""
+    env = {**os.environ, "MPLBACKEND": "Agg"}
+    t0 = time.monotonic()
+    try:
+        r = subprocess.run([sys.executable, "-c", child], capture_output=True, text=True, timeout=60, env=env)
+    except subprocess.TimeoutExpired as exc:
+        pytest.fail(f"the process did not exit after closing the executor: {exc.stdout!r}")
+    assert r.returncode == 0 and r.stdout == "closed\n", r.stderr
+    assert time.monotonic() - t0 < 40

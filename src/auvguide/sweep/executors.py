@@ -461,14 +461,13 @@ class DaskExecutor(Executor):
         bridge.dask_future = dask_future  # keeps the task alive on the cluster
 
         def done(f) -> None:
+            # Runs in Dask's callback thread, which the interpreter joins at exit: it only marks the
+            # bridge done and never waits. (It used to fetch the value here with ``f.result()``, a
+            # ``sync`` on the client's event loop without a time-out: for the futures the closing
+            # client cancels, the loop had stopped, the call never returned and the process hung at
+            # exit after its error message.) The value is fetched by :meth:`result`, bounded.
             try:
-                value = f.result()
-            except BaseException as exc:  # noqa: BLE001 - handed back through result()
-                outcome = (bridge.set_exception, exc)
-            else:
-                outcome = (bridge.set_result, value)
-            try:
-                outcome[0](outcome[1])
+                bridge.set_result(None)
             except cf.InvalidStateError:  # the engine gave the call up (cancel) before it ended
                 pass
 
@@ -522,20 +521,42 @@ class DaskExecutor(Executor):
                                f"{now - self._no_workers_since:.0f} s (limit {self.no_workers_timeout_s:g} s): "
                                "its workers died or were stopped")
 
+    #: Seconds the first attempt to fetch a finished call's value may take (then twice that, up to
+    #: :attr:`FETCH_MAX_S`); between attempts :meth:`check` ends a sweep whose cluster is gone.
+    FETCH_FIRST_S = 2.0
+    FETCH_MAX_S = 8.0
+
     def result(self, handle):
-        try:
-            return handle.result()
-        except Exception as exc:
-            if "scheduler-connection-lost" in str(exc):
-                raise self._lost("scheduler-connection-lost") from None
-            self.check()
-            raise
+        handle.result()  # CancelledError if the engine gave the call up
+        future = handle.dask_future
+        attempt_s = self.FETCH_FIRST_S
+        while True:
+            try:
+                return future.result(timeout=attempt_s)
+            except TimeoutError:
+                if future.status == "error":  # the call itself raised a TimeoutError
+                    raise
+                # Its value is not here yet (its worker died, it is computed again): only as long as
+                # the cluster can still deliver it.
+                self.check()
+                attempt_s = min(2 * attempt_s, self.FETCH_MAX_S)
+            except Exception as exc:
+                if "scheduler-connection-lost" in str(exc):
+                    raise self._lost("scheduler-connection-lost") from None
+                self.check()
+                raise
 
     def _close_quietly(self) -> None:
         from contextlib import suppress
 
-        with suppress(Exception):  # a scheduler that is gone: do not wait twice the connect time-out
+        try:  # a scheduler that is gone: do not wait twice the connect time-out
             self.client.close(timeout=2)
+        except Exception:  # noqa: BLE001 - it did not close in time: drop it, do not wait at exit
+            # Marked closed, its __del__ does not try again (for twice the connect time-out); its
+            # event loop thread is a daemon and is stopped here as far as it lets itself.
+            self.client.status = "closed"
+            with suppress(Exception):
+                self.client._loop_runner.stop(timeout=1)
 
     def close(self, cancel: bool = False) -> None:
         # Closing the client releases its futures: the scheduler forgets queued work either way.
