@@ -250,6 +250,80 @@ def compute_metrics(
     if not (math.isfinite(thr) and thr > 0.0):
         raise ConfigError("settling_threshold", f"must be finite and > 0, got {settling_threshold!r}")
 
+    fast = _compute_fast(channels, int(n_waypoints), span, thr, crab_u, waypoints, acceptance_radius, fin_limit, vehicle)
+    if fast is not None:
+        return fast
+    return _compute_reference(channels, int(n_waypoints), span, thr, crab_u, waypoints, acceptance_radius,
+                              fin_limit, vehicle)
+
+
+def _readonly(raw, n: int | None) -> np.ndarray | None:
+    a = np.ascontiguousarray(raw, dtype=np.float64)
+    if a.ndim != 1 or (n is not None and a.size != n):
+        return None
+    if a.flags.writeable:  # one compiled signature for every caller: read-only C-contiguous float64
+        a = a.view()
+        a.flags.writeable = False
+    return a
+
+
+_NO_WAYPOINTS = np.zeros((2, 3))
+_NO_WAYPOINTS.flags.writeable = False
+
+
+def _compute_fast(channels, n_waypoints, span, thr, crab_u, waypoints, acceptance_radius, fin_limit, vehicle):
+    """The metrics from one compiled pass (:mod:`auvguide.metrics.fast`), or None when the reference
+    code must run: a channel missing or malformed, an input it reports as an error."""
+    from auvguide.metrics.fast import PASS_CHANNELS, metrics_pass
+
+    arrs = []
+    n = None
+    for name in PASS_CHANNELS:
+        try:
+            raw = channels[name]
+        except (KeyError, IndexError, AttributeError):
+            return None
+        try:
+            a = _readonly(raw, n)
+        except (TypeError, ValueError):
+            return None
+        if a is None:
+            return None
+        n = a.size
+        arrs.append(a)
+    use_missed = waypoints is not None and acceptance_radius is not None
+    wpts, R = _NO_WAYPOINTS, 1.0
+    if use_missed:
+        try:
+            wpts = _readonly(waypoints, None) if np.ndim(waypoints) == 1 else np.ascontiguousarray(waypoints, dtype=np.float64)
+            R = float(acceptance_radius)
+        except (TypeError, ValueError):
+            return None
+        if wpts is None or wpts.ndim != 2 or wpts.shape[1] != 3 or len(wpts) < 2 or not (math.isfinite(R) and R > 0):
+            return None
+        if wpts.flags.writeable:
+            wpts = wpts.view()
+            wpts.flags.writeable = False
+    lim = math.nan
+    if fin_limit is not None:
+        try:
+            lim = float(fin_limit)
+        except (TypeError, ValueError):
+            return None
+        if not (math.isfinite(lim) and lim > 0):
+            return None
+    try:
+        _, P = _vehicle_vector(vehicle)
+    except ConfigError:
+        return None
+    out = np.empty(len(METRIC_KEYS))
+    if metrics_pass(*arrs, n_waypoints, span.start, span.end == "run", thr, crab_u, lim, use_missed, wpts, R, P, out):
+        return None
+    return dict(zip(METRIC_KEYS, out.tolist()))
+
+
+def _compute_reference(channels, n_waypoints, span, thr, crab_u, waypoints, acceptance_radius, fin_limit, vehicle):
+    """The per-metric numpy definition of :func:`compute_metrics` (the compiled pass repeats it)."""
     try:
         t = _channel(channels, "t", None)
         k_active = _channel(channels, "k_active", t.size)
