@@ -25,6 +25,7 @@ sweep process then polls the pool's progress slots, on Dask each run goes throug
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import statistics
 import sys
@@ -41,47 +42,61 @@ from auvguide.sweep.testing import TASK as SYNTHETIC_TASK
 CPU_TIMES: dict[str, float] = {}  # the same means in CPU time of this process (less sensitive to load)
 
 
-def per_run_cost(spec: SweepSpec, n: int) -> float:
-    fn = resolve_task(spec.task)
-    run = spec.runs()[0]
-    fn(spec.scenario, run.law, dict(run.params), 10**6)  # warm-up: numba cache load, imports
-    times, cpu = [], []
-    for seed in range(n):
-        c0 = time.process_time()
-        t0 = time.perf_counter()
-        fn(spec.scenario, run.law, dict(run.params), 10**6 + 1 + seed)
-        times.append(time.perf_counter() - t0)
-        cpu.append(time.process_time() - c0)
-    CPU_TIMES["run"] = statistics.fmean(cpu)
-    return statistics.fmean(times)
-
-
-def compiled_loop_cost(scenario, law: str, params: dict, n: int) -> float:
-    """Mean time of the compiled closed-loop call alone for the seeds ``per_run_cost`` ran (same
-    arguments as ``run_plan`` builds; the current sampled outside the timed call)."""
+def _loop_call(plan, seed: int):
+    """The compiled closed-loop call alone, with the arguments ``run_plan`` builds for ``seed`` (the
+    current sampled before, outside the timed call). Returns a callable that makes the call."""
     import numpy as np
 
-    from auvguide.scenarios.runner import cached_case
-    from auvguide.sim.loop import INFO_N, compiled_loop
+    from auvguide.sim import loop as L
     from auvguide.sim.result import N_CH
 
-    plan = cached_case(scenario, law, {f"guidance.{k}" if not k.startswith("guidance.") else k: v
-                                       for k, v in params.items()}).plan
-    loop = compiled_loop()
-    times, cpu = [], []
-    for seed in range(n):
-        cur = [np.ascontiguousarray(a, dtype=np.float64)
-               for a in plan.current.sample(plan.n_ticks, plan.h, np.random.default_rng(10**6 + 1 + seed))]
+    cur = [np.ascontiguousarray(a, dtype=np.float64)
+           for a in plan.current.sample(plan.n_ticks, plan.h, np.random.default_rng(seed))]
+    law = L.law_argument(plan.law.kernel) if hasattr(L, "law_argument") else plan.law.kernel
+    fn = L.compiled_loop()
+
+    def call():
         args = list(plan.args)
         args[1], args[11] = args[1].copy(), args[11].copy()
         rec = np.empty((N_CH, plan.n_rec_max))
-        c0 = time.process_time()
-        t0 = time.perf_counter()
-        loop(plan.law.kernel, *args, *cur, rec, np.empty(plan.n_waypoints), np.empty_like(args[11]), np.zeros(INFO_N))
-        times.append(time.perf_counter() - t0)
+        fn(law, *args, *cur, rec, np.empty(plan.n_waypoints), np.empty_like(args[11]), np.zeros(L.INFO_N))
+
+    return call
+
+
+def cost_split(spec: SweepSpec, n: int) -> tuple[float, float]:
+    """Mean wall time of a whole run (the sweep task, in this process after a warm-up) and of the
+    compiled loop alone, timed seed by seed in alternation (run, loop, run, loop, ...) so that a
+    change of the machine's load affects both alike. CPU-time means go to ``CPU_TIMES``; the median
+    of the per-seed CPU differences (run - loop) to ``CPU_TIMES["outside"]``."""
+    from auvguide.scenarios.runner import cached_case
+
+    fn = resolve_task(spec.task)
+    run = spec.runs()[0]
+    fn(spec.scenario, run.law, dict(run.params), 10**6)  # warm-up: numba cache load, imports
+    plan = None
+    if spec.task == DEFAULT_TASK:
+        plan = cached_case(spec.scenario, run.law, {f"guidance.{k}" if not k.startswith("guidance.") else k: v
+                                                   for k, v in run.params.items()}).plan
+        _loop_call(plan, 10**6)()
+    wall, cpu, lwall, lcpu, diff = [], [], [], [], []
+    for seed in range(10**6 + 1, 10**6 + 1 + n):
+        c0, t0 = time.process_time(), time.perf_counter()
+        fn(spec.scenario, run.law, dict(run.params), seed)
+        wall.append(time.perf_counter() - t0)
         cpu.append(time.process_time() - c0)
-    CPU_TIMES["loop"] = statistics.fmean(cpu)
-    return statistics.fmean(times)
+        if plan is not None:
+            call = _loop_call(plan, seed)
+            c0, t0 = time.process_time(), time.perf_counter()
+            call()
+            lwall.append(time.perf_counter() - t0)
+            lcpu.append(time.process_time() - c0)
+            diff.append(cpu[-1] - lcpu[-1])
+    CPU_TIMES["run"] = statistics.fmean(cpu)
+    if plan is not None:
+        CPU_TIMES["loop"] = statistics.fmean(lcpu)
+        CPU_TIMES["outside"] = statistics.median(diff)
+    return statistics.fmean(wall), (statistics.fmean(lwall) if lwall else math.nan)
 
 
 def report(name: str, summary, n: int, cost: float, workers: int, out: Path) -> None:
@@ -102,7 +117,7 @@ def main(argv=None) -> int:
     ap.add_argument("--law", default="afxtlos")
     ap.add_argument("--workers", type=int, default=available_cores())
     ap.add_argument("--chunksize", type=int, default=None)
-    ap.add_argument("--cost-runs", type=int, default=20, help="runs timed in this process for the per-run cost")
+    ap.add_argument("--cost-runs", type=int, default=200, help="runs timed in this process for the per-run cost")
     ap.add_argument("--run-timeout", type=float, default=None, metavar="S", help="per-run timeout (s)")
     ap.add_argument("--no-dask", action="store_true")
     args = ap.parse_args(argv)
@@ -115,14 +130,14 @@ def main(argv=None) -> int:
     print(f"sweep benchmark: {args.runs} runs of {task} on {args.scenario if args.task == 'run_case' else 'synthetic'} "
           f"({args.law}), {args.workers} workers, {available_cores()} cores, load average {load:.2f}, "
           f"run timeout {args.run_timeout if args.run_timeout is not None else 'none'}")
-    cost = per_run_cost(spec, args.cost_runs)
+    cost, loop_cost = cost_split(spec, args.cost_runs)
     print(f"per-run cost (this process, mean of {args.cost_runs} after warm-up): {cost * 1e3:.2f} ms")
     if args.task == "run_case":
-        loop_cost = compiled_loop_cost(args.scenario, args.law, dict(spec.runs()[0].params), args.cost_runs)
         print(f"  of which the compiled loop: {loop_cost * 1e3:.2f} ms; outside it (case lookup, current sampling, "
-              f"result wrapping, metrics): {(cost - loop_cost) * 1e3:.2f} ms per run")
+              f"result wrapping, metrics): {(cost - loop_cost) * 1e3:.2f} ms per run (wall)")
         print(f"  in CPU time of this process: run {CPU_TIMES['run'] * 1e3:.2f} ms, compiled loop "
-              f"{CPU_TIMES['loop'] * 1e3:.2f} ms, outside it {(CPU_TIMES['run'] - CPU_TIMES['loop']) * 1e3:.2f} ms")
+              f"{CPU_TIMES['loop'] * 1e3:.2f} ms; per-run cost outside the compiled loop "
+              f"{CPU_TIMES['outside'] * 1e3:.3f} ms CPU (median over the seeds of run - loop, timed alternately)")
 
     with tempfile.TemporaryDirectory(prefix="bench-sweep-") as tmp:
         tmp = Path(tmp)

@@ -96,3 +96,27 @@ def test_cached_run_case_equals_a_fresh_preparation(tmp_path):
     b = runner.run_case(str(path), "alos", {}, 0)
     assert b["rmse_cross_track_m"] != a["rmse_cross_track_m"]
     assert runner.cached_case(str(path), "alos", {}).switching.R == 6.0
+
+
+def test_loop_through_the_law_pointer_equals_the_loop_through_the_dispatcher():
+    # run_plan hands the compiled loop a _LawPointer (address looked up once); the dispatcher itself
+    # is the reference argument: both must give the same record for every law
+    from auvguide.guidance import get_law
+    from auvguide.sim.loop import INFO_N, SimConfig, compiled_loop, law_argument, prepare_loop
+    from auvguide.sim.result import N_CH
+
+    cfg = SimConfig(t_max=30.0, run_on=None)
+    cur = C.PaperCurrent(t_change=10.0).sample(601, 0.05, np.random.default_rng(1))
+    for law in ("los", "ilos", "alos", "fxtlos", "afxtlos", "tvld-afxtlos"):
+        plan = prepare_loop([[0, 0, 0], [-5, 50, 2.5], [-25, 150, 25]], law, config=cfg)
+        kernel = get_law(law).kernel
+        ptr = law_argument(kernel)
+        assert law_argument(kernel) is ptr and ptr is not kernel
+        recs = []
+        for arg in (kernel, ptr):
+            args = [a.copy() for a in plan.args]
+            rec = np.full((N_CH, plan.n_rec_max), np.nan)
+            n = compiled_loop()(arg, *args, *[np.ascontiguousarray(a) for a in cur], rec, np.empty(plan.n_waypoints),
+                                np.empty_like(args[11]), np.zeros(INFO_N))
+            recs.append(rec[:, :n])
+        assert recs[0].shape[1] > 100 and np.array_equal(recs[0], recs[1], equal_nan=True), law

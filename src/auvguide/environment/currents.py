@@ -275,23 +275,45 @@ def _paper_held_kernel(per, k_c, m_v, s_v, beta_after, s_b, z_v, z_b, u_w, verti
     :meth:`PaperCurrent.sample` for the other options."""
     n = Vc.shape[0]
     two_pi = 2.0 * math.pi
-    for i in range(n):
-        j = i // per
-        if i >= k_c:
-            v = m_v + s_v * z_v[j]
-            Vc[i] = v if v >= 0.0 or v != v else 0.0
-            beta[i] = beta_after + s_b * z_b[j]
-        b = beta[i]
-        if conv_from:
-            b = b + math.pi
-        beta[i] = (b + math.pi) % two_pi - math.pi
+    # every value depends on the tick only through its sample j = i // per (and i >= k_c): compute
+    # each held sample once and store it over its ticks (the same operations as per tick)
+    n_samp = (n + per - 1) // per
+    for j in range(n_samp):
+        i0 = j * per
+        i1 = min(i0 + per, n)
         if vertical:
             wv = u_w[j]
             if zero_mean:
                 wv = wv - mid
-            w[i] = sign * wv
+            wj = sign * wv
         else:
-            w[i] = sign * 0.0
+            wj = sign * 0.0
+        if i1 <= k_c or i0 >= k_c:
+            if i0 >= k_c:
+                v = m_v + s_v * z_v[j]
+                vc = v if v >= 0.0 or v != v else 0.0
+                b = beta_after + s_b * z_b[j]
+            else:
+                vc = Vc[i0]
+                b = beta[i0]
+            if conv_from:
+                b = b + math.pi
+            bj = (b + math.pi) % two_pi - math.pi
+            for i in range(i0, i1):
+                Vc[i] = vc
+                beta[i] = bj
+                w[i] = wj
+        else:  # the change falls inside this sample's ticks
+            for i in range(i0, i1):
+                if i >= k_c:
+                    v = m_v + s_v * z_v[j]
+                    Vc[i] = v if v >= 0.0 or v != v else 0.0
+                    beta[i] = beta_after + s_b * z_b[j]
+                b = beta[i]
+                if conv_from:
+                    b = b + math.pi
+                beta[i] = (b + math.pi) % two_pi - math.pi
+                w[i] = wj
 
 
 PAPER_SPEED_READINGS = ("added", "new-mean")
@@ -394,12 +416,12 @@ class PaperCurrent:
         if per < 1:
             raise ConfigError("sample_period", f"must be at least one base step h = {h:g} s")
         n_samp = -(-n // per)
-        idx = np.arange(n) // per  # sample index of each base step
         Vc = np.full(n, self.Vc0)
         beta = np.full(n, self.betaVc0)
         m_v = self.Vc_after_mean
         s_b = self.direction_std_rad
         if self.noise == "gauss-markov":
+            idx = np.arange(n) // per  # sample index of each base step
             # MSS-like: from the change on, first-order relaxation from the old values towards the new
             # means, driven every base step; stationary std = speed_std / direction_std
             z = rng.standard_normal((n, 2))
@@ -429,6 +451,7 @@ class PaperCurrent:
                                self.convention == "from", Vc, beta, w)
             return CurrentSeries(Vc, beta, w)
         else:
+            idx = np.arange(n) // per  # sample index of each base step
             z_v = rng.standard_normal(n_samp)
             z_b = rng.standard_normal(n_samp)
             if k_c < n:

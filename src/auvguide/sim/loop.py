@@ -459,6 +459,39 @@ def loop_signature():
     return types.int64(law_t, a1, a1, a2, a1, a1, a1, a1, a1, a1, a1, a1, a1, a1, a1, a1, a2, a1, a1, a1)
 
 
+class _LawPointer:
+    """A law kernel as the loop's first-class function argument, its machine-code address looked
+    up once. Passing the dispatcher itself makes numba resolve its compile result on every call
+    (typing and unboxing the argument, ~0.2 ms a run); this object carries the FunctionType
+    (``_numba_type_``) and the address (the ``__wrapper_address__`` protocol) instead."""
+
+    __slots__ = ("_numba_type_", "_address", "kernel")
+
+    def __init__(self, kernel, law_type):
+        from numba.experimental.function_type import _get_wrapper_address
+
+        self.kernel = kernel  # keeps the compiled library alive
+        self._numba_type_ = law_type
+        self._address = _get_wrapper_address(kernel, law_type.signature)
+
+    def __wrapper_address__(self):
+        return self._address
+
+
+_LAW_POINTERS: dict[int, "_LawPointer"] = {}
+
+
+def law_argument(kernel):
+    """What the compiled loop is given for a law kernel: a :class:`_LawPointer` (made once per
+    kernel), or the kernel itself without numba."""
+    if not HAVE_NUMBA or not hasattr(kernel, "get_compile_result"):
+        return kernel
+    ptr = _LAW_POINTERS.get(id(kernel))
+    if ptr is None or ptr.kernel is not kernel:
+        ptr = _LAW_POINTERS[id(kernel)] = _LawPointer(kernel, loop_signature().args[0])
+    return ptr
+
+
 def compiled_loop():
     """The closed-loop kernel ready to call: compiled (or loaded from the cache) for
     :func:`loop_signature` on first use; the plain Python function under ``AUVGUIDE_NO_JIT=1``."""
@@ -761,7 +794,7 @@ def run_plan(plan: LoopPlan, rng: np.random.Generator | None = None, meta: dict 
     switch_ticks = np.empty(plan.n_waypoints)
     x_end = np.empty_like(args[11])
     info = np.zeros(INFO_N)
-    n_rec = int(compiled_loop()(plan.law.kernel, *args, *cur, rec, switch_ticks, x_end, info))
+    n_rec = int(compiled_loop()(law_argument(plan.law.kernel), *args, *cur, rec, switch_ticks, x_end, info))
     h = plan.h
     m = dict(plan.meta)
     m.update({
