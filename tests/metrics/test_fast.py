@@ -14,10 +14,14 @@ import numpy as np
 import pytest
 
 from auvguide.core.errors import ConfigError
+from auvguide.core.jit import HAVE_NUMBA
 from auvguide.metrics import METRIC_KEYS, Span, compute_metrics
 from auvguide.metrics import summary as S
 from auvguide.metrics.fast import PASS_CHANNELS
 from auvguide.scenarios.runner import cached_case, simulate_prepared
+
+# without numba compute_metrics always runs the reference code (the pass would be interpreted)
+pytestmark = pytest.mark.skipif(not HAVE_NUMBA, reason="the compiled pass needs numba")
 
 
 def _both(channels, n_waypoints, *, span=None, thr=1.0, crab_u=1.0, waypoints=None, R=None, fin_limit=None,

@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from auvguide.core.jit import HAVE_NUMBA, njit
 
 from auvguide.core.angles import wrap_scalar
 from auvguide.vehicles import remus100 as R
@@ -29,7 +29,7 @@ from auvguide.vehicles import remus100 as R
 _PW_BLOCK = 128
 
 
-@njit(cache=True)
+@njit
 def _block(a, lo, n):
     """numpy's pairwise sum of ``a[lo:lo + n]`` for ``n <= 128`` (8 accumulators)."""
     if n < 8:
@@ -64,7 +64,7 @@ def _block(a, lo, n):
     return res
 
 
-@njit(cache=True)
+@njit
 def _pairwise(a, lo, n):
     """``a[lo:lo + n].sum()`` with numpy's pairwise summation (same additions in the same tree:
     blocks of at most 128, halves rounded down to a multiple of 8). Iterative: the halving is
@@ -105,13 +105,13 @@ def _pairwise(a, lo, n):
     return vs[0]
 
 
-@njit(cache=True)
+@njit
 def _sum(a):
     # numpy's add.reduce starts from the identity 0.0
     return 0.0 + _pairwise(a, 0, a.shape[0])
 
 
-@njit(cache=True)
+@njit
 def _mean_sq(a, n):
     """``mean(a[:n] ** 2)`` as numpy forms it (the squares, their pairwise sum, / n)."""
     sq = np.empty(n)
@@ -120,7 +120,7 @@ def _mean_sq(a, n):
     return (0.0 + _pairwise(sq, 0, n)) / n
 
 
-@njit(cache=True)
+@njit
 def _dist(x, y, z, i, wp, j):
     dx = x[i] - wp[j, 0]
     dy = y[i] - wp[j, 1]
@@ -128,7 +128,7 @@ def _dist(x, y, z, i, wp, j):
     return math.sqrt(dx * dx + dy * dy + dz * dz)
 
 
-@njit(cache=True)
+@njit
 def _track(e, ts, thr, out, i_rmse, i_mae, i_max, i_set):
     n = e.shape[0]
     out[i_rmse] = math.sqrt(_mean_sq(e, n))
@@ -155,7 +155,7 @@ def _track(e, ts, thr, out, i_rmse, i_mae, i_max, i_set):
         out[i_set] = ts[last + 1]
 
 
-@njit(cache=True)
+@njit
 def _diffs(x, angular):
     n = x.shape[0]
     d = np.empty(max(n - 1, 0))
@@ -165,7 +165,7 @@ def _diffs(x, angular):
     return d
 
 
-@njit(cache=True)
+@njit
 def _tv(d):
     a = np.empty(d.shape[0])
     for i in range(d.shape[0]):
@@ -173,7 +173,7 @@ def _tv(d):
     return _sum(a)
 
 
-@njit(cache=True)
+@njit
 def _rms_rate(d, dt):
     n = d.shape[0]
     r = np.empty(n)
@@ -182,7 +182,7 @@ def _rms_rate(d, dt):
     return math.sqrt(_mean_sq(r, n))
 
 
-@njit(cache=True)
+@njit
 def _clip(x, lim):
     if x < -lim:
         return -lim
@@ -191,7 +191,7 @@ def _clip(x, lim):
     return x
 
 
-@njit(cache=True)
+@njit
 def metrics_pass(t, k_active, y_e, z_e, u, v, w, psi, U, x, y, z, x_e, beta_hat, beta, alpha_hat, alpha,
                  psi_d, theta_d, delta_r, delta_s, n_rpm, Vc, betaVc, w_c,
                  n_waypoints, span_start, span_to_run, thr, crab_u, lim, use_missed, wpts, acc_R, P, out):
@@ -372,4 +372,4 @@ def metrics_pass(t, k_active, y_e, z_e, u, v, w, psi, U, x, y, z, x_e, beta_hat,
 PASS_CHANNELS = ("t", "k_active", "y_e", "z_e", "u", "v", "w", "psi", "U", "x", "y", "z", "x_e", "beta_hat", "beta",
                  "alpha_hat", "alpha", "psi_d", "theta_d", "delta_r", "delta_s", "n_rpm", "Vc", "betaVc", "w_c")
 
-__all__ = ["metrics_pass", "PASS_CHANNELS"]
+__all__ = ["metrics_pass", "PASS_CHANNELS", "HAVE_NUMBA"]

@@ -274,8 +274,10 @@ _NO_WAYPOINTS.flags.writeable = False
 def _compute_fast(channels, n_waypoints, span, thr, crab_u, waypoints, acceptance_radius, fin_limit, vehicle):
     """The metrics from one compiled pass (:mod:`auvguide.metrics.fast`), or None when the reference
     code must run: a channel missing or malformed, an input it reports as an error."""
-    from auvguide.metrics.fast import PASS_CHANNELS, metrics_pass
+    from auvguide.metrics.fast import HAVE_NUMBA, PASS_CHANNELS, metrics_pass
 
+    if not HAVE_NUMBA:  # interpreted, the pass would be slower than the numpy code
+        return None
     arrs = []
     n = None
     for name in PASS_CHANNELS:
