@@ -79,12 +79,13 @@ def cost_split(spec: SweepSpec, n: int) -> tuple[float, float]:
         plan = cached_case(spec.scenario, run.law, {f"guidance.{k}" if not k.startswith("guidance.") else k: v
                                                    for k, v in run.params.items()}).plan
         _loop_call(plan, 10**6)()
-    wall, cpu, lwall, lcpu, diff = [], [], [], [], []
+    wall, cpu, lwall, lcpu, diff, sim = [], [], [], [], [], []
     for seed in range(10**6 + 1, 10**6 + 1 + n):
         c0, t0 = time.process_time(), time.perf_counter()
-        fn(spec.scenario, run.law, dict(run.params), seed)
+        m = fn(spec.scenario, run.law, dict(run.params), seed)
         wall.append(time.perf_counter() - t0)
         cpu.append(time.process_time() - c0)
+        sim.append(float(m.get("t_end_s", math.nan)))
         if plan is not None:
             call = _loop_call(plan, seed)
             c0, t0 = time.process_time(), time.perf_counter()
@@ -93,6 +94,7 @@ def cost_split(spec: SweepSpec, n: int) -> tuple[float, float]:
             lcpu.append(time.process_time() - c0)
             diff.append(cpu[-1] - lcpu[-1])
     CPU_TIMES["run"] = statistics.fmean(cpu)
+    CPU_TIMES["sim_s"] = statistics.fmean(sim)
     if plan is not None:
         CPU_TIMES["loop"] = statistics.fmean(lcpu)
         CPU_TIMES["outside"] = statistics.median(diff)
@@ -138,12 +140,27 @@ def main(argv=None) -> int:
         print(f"  in CPU time of this process: run {CPU_TIMES['run'] * 1e3:.2f} ms, compiled loop "
               f"{CPU_TIMES['loop'] * 1e3:.2f} ms; per-run cost outside the compiled loop "
               f"{CPU_TIMES['outside'] * 1e3:.3f} ms CPU (median over the seeds of run - loop, timed alternately)")
+        print(f"  simulated {CPU_TIMES['sim_s']:.1f} s per run: {CPU_TIMES['sim_s'] / cost:,.0f} sim s per wall s, "
+              f"{CPU_TIMES['sim_s'] / CPU_TIMES['run']:,.0f} per CPU s (whole run), "
+              f"{CPU_TIMES['sim_s'] / CPU_TIMES['loop']:,.0f} per CPU s (compiled loop alone)")
 
     with tempfile.TemporaryDirectory(prefix="bench-sweep-") as tmp:
         tmp = Path(tmp)
+        # kernels are in numba's on-disk cache now (the cost runs above compiled or loaded them): the
+        # figure below is a fresh pool's start (fork server, imports, cache loads) plus the sweep
+        # plus the pool's shut-down, as `auvguide sweep` pays it
+        t_pool = time.perf_counter()
         with LocalExecutor(args.workers, preload=[task.split(":")[0]]) as ex:
             local = run_sweep(spec, tmp / "local", executor=ex, chunksize=args.chunksize)
+        t_pool = time.perf_counter() - t_pool
         report(f"local pool ({args.workers} procs)", local, args.runs, cost, args.workers, tmp / "local")
+        print(f"  {args.runs} runs on the local pool, pool start and shut-down included, kernels cached: "
+              f"{t_pool:.2f} s wall ({args.runs / t_pool:.1f} runs/s; run_sweep alone {local.wall_time_s:.2f} s)")
+        if args.task == "run_case":
+            df = load_results(tmp / "local")
+            sim_s = df["metric.t_end_s"].sum()
+            print(f"  simulated {sim_s:.0f} s: {sim_s / t_pool:,.0f} sim s per wall s on {args.workers} workers "
+                  f"(pool start included); per CPU s of the workers' run loop see the CPU figures above")
 
         if not args.no_dask:
             try:
