@@ -65,3 +65,24 @@ def test_bad_inputs(tmp_path):
     with pytest.raises(ConfigError) as e:
         SimulationResult({"t": [0.0]}).save(tmp_path / "r.txt")
     assert e.value.field == "path"
+
+
+def test_from_record_equals_the_checked_constructor_and_is_read_only():
+    import numpy as np
+
+    from auvguide.sim.result import CHANNELS, N_CH, SimulationResult
+
+    rec = np.random.default_rng(0).standard_normal((N_CH, 50))
+    a = SimulationResult.from_record(rec, 37, meta={"law": "los"}, status="completed", t_complete=3.0)
+    b = SimulationResult({name: rec[j, :37] for j, name in enumerate(CHANNELS)}, meta={"law": "los"},
+                         status="completed", t_complete=3.0)
+    assert a == b and len(a) == 37 and a.channels == CHANNELS
+    assert np.shares_memory(a["y_e"], rec)  # views, no copies
+    with pytest.raises(ValueError):
+        a["y_e"][0] = 1.0
+    rec[0, 0] = 99.0  # the caller's block stays writeable
+    for bad in (dict(rec=rec[:3], n=3), dict(rec=rec, n=51), dict(rec=rec.astype(np.float32), n=3)):
+        with pytest.raises(ConfigError, match="rec"):
+            SimulationResult.from_record(bad["rec"], bad["n"])
+    with pytest.raises(ConfigError, match="status"):
+        SimulationResult.from_record(rec, 3, status="done")

@@ -808,8 +808,8 @@ def run_plan(plan: LoopPlan, rng: np.random.Generator | None = None, meta: dict 
     if meta:
         m.update(meta)
     # channel j is row j of the record: contiguous views, no copies
-    return SimulationResult({name: rec[j, :n_rec] for j, name in enumerate(CHANNELS)}, meta=m,
-                            status=STATUS_NAMES[int(info[INFO_STATUS])], t_complete=float(info[INFO_T_COMPLETE]))
+    return SimulationResult.from_record(rec, n_rec, meta=m, status=STATUS_NAMES[int(info[INFO_STATUS])],
+                                        t_complete=float(info[INFO_T_COMPLETE]))
 
 
 def simulate(

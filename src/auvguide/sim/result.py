@@ -81,6 +81,26 @@ class SimulationResult:
         object.__setattr__(self, "status", status)
         object.__setattr__(self, "t_complete", float(t_complete))
 
+    @classmethod
+    def from_record(cls, rec: np.ndarray, n: int, meta: Mapping[str, Any] | None = None, status: str = "timeout",
+                    t_complete: float = math.nan) -> "SimulationResult":
+        """The result whose channel ``CHANNELS[j]`` is ``rec[j, :n]`` (a read-only view, no copy): what
+        the closed loop's record block holds. Same object as ``SimulationResult({name: rec[j, :n]})``,
+        built without the per-channel checks (the block is float64 and its rows have one length)."""
+        block = np.asarray(rec)
+        if block.dtype != np.float64 or block.ndim != 2 or block.shape[0] != N_CH or not (0 <= n <= block.shape[1]):
+            raise ConfigError("rec", f"must be a float64 ({N_CH}, >= {n}) block, got {block.dtype} {block.shape}")
+        if status not in STATUSES:
+            raise ConfigError("status", f"must be one of {', '.join(STATUSES)}, got {status!r}")
+        view = block[:, :n]
+        view.flags.writeable = False
+        self = object.__new__(cls)
+        object.__setattr__(self, "_ch", dict(zip(CHANNELS, view)))
+        object.__setattr__(self, "meta", dict(meta or {}))
+        object.__setattr__(self, "status", status)
+        object.__setattr__(self, "t_complete", float(t_complete))
+        return self
+
     # --- access -------------------------------------------------------------------------------
     def __getitem__(self, name: str) -> np.ndarray:
         try:
