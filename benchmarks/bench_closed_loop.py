@@ -19,6 +19,8 @@ Columns:
   validation, the compiled loop, result assembly). ``us/step`` is the same figure per base step.
 * ``prepared``: best of ``--repeats`` ``run_plan`` calls on one ``prepare_loop`` plan (what a
   Monte-Carlo sweep runs per seed: current sampling, the compiled loop, result assembly).
+* ``sim s / CPU s``: the same best ``run_plan`` call in CPU time of this process
+  (``time.process_time``), which a busy machine inflates much less than wall time.
 
 One process, one thread (numba kernels are single-threaded; no parallel loops). Figures depend on the
 machine and its load; the development machine has 2 cores shared with other developers, so they are
@@ -68,9 +70,10 @@ def main(argv=None) -> int:
     print(f"auvguide closed-loop benchmark: numba={'on' if HAVE_NUMBA else 'OFF (AUVGUIDE_NO_JIT)'}"
           f"{', cold cache' if args.cold else ''}; RK4, h = 0.05 s, guidance/autopilots 10 Hz, "
           f"t_max = {args.t_max:g} s, best of {args.repeats}")
-    print(f"import time: {t_import:.2f} s (python {sys.version.split()[0]})")
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    print(f"import time: {t_import:.2f} s (python {sys.version.split()[0]}); load average {load:.2f}")
     print(f"{'law':14s} {'first call (s)':>14s} {'status':>10s} {'sim s':>8s} {'wall s':>8s} {'sim s / wall s':>15s} "
-          f"{'us/step':>8s} {'prepared':>9s}")
+          f"{'us/step':>8s} {'prepared':>9s} {'sim s / CPU s':>14s}")
     for name in args.laws or law_names():
         t0 = time.perf_counter()
         r = run(name)
@@ -84,13 +87,15 @@ def main(argv=None) -> int:
         sim_s = steps * cfg.h
         plan = prepare_loop(waypoints, name, config=cfg, autopilot=autopilot, switching=AcceptanceSphere(R=4.0),
                             current=current)
-        best_p = float("inf")
+        best_p = best_c = float("inf")
         for _ in range(max(1, args.repeats)):
+            c0 = time.process_time()
             t0 = time.perf_counter()
             run_plan(plan, np.random.default_rng(1))
             best_p = min(best_p, time.perf_counter() - t0)
+            best_c = min(best_c, time.process_time() - c0)
         print(f"{name:14s} {first:14.2f} {r.status:>10s} {sim_s:8.1f} {best:8.4f} {sim_s / best:15.0f} "
-              f"{best / steps * 1e6:8.2f} {sim_s / best_p:9.0f}")
+              f"{best / steps * 1e6:8.2f} {sim_s / best_p:9.0f} {sim_s / best_c:14.0f}")
     return 0
 
 
