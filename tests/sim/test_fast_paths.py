@@ -120,3 +120,29 @@ def test_loop_through_the_law_pointer_equals_the_loop_through_the_dispatcher():
                                 np.empty_like(args[11]), np.zeros(INFO_N))
             recs.append(rec[:, :n])
         assert recs[0].shape[1] > 100 and np.array_equal(recs[0], recs[1], equal_nan=True), law
+
+
+def test_gain_overrides_skip_the_reparse_and_give_the_parsed_case():
+    # overrides of guidance keys only (a tune trial) replace the law tables of the cached parsed
+    # scenario; any other key re-parses the whole document. Both must give the same case and run.
+    from auvguide.core.errors import ConfigError
+    from auvguide.scenarios import runner
+
+    for scenario, law, gains in (("paper/straight-v1", "afxtlos", {"guidance.k1": 0.7, "guidance.Delta_h": 12.0}),
+                                 ("paper/curved-v1", "alos", {"guidance.alos.Delta_h": 9.0}),
+                                 ("tune/lawnmower-v1", "los", {"guidance.afxtlos.k1": 0.3})):
+        fast = runner.prepare_case(scenario, law, gains)
+        record_every = runner._base_scenario(scenario).sim.record_every
+        full = runner.prepare_case(scenario, law, {**gains, "sim.record_every": record_every})  # same value
+        assert fast.law_params == full.law_params and fast.config == full.config
+        assert np.array_equal(fast.waypoints, full.waypoints)
+        a = runner.case_metrics(fast, runner.simulate_prepared(fast, 2))
+        b = runner.case_metrics(full, runner.simulate_prepared(full, 2))
+        assert all(a[k] == b[k] or (math.isnan(a[k]) and math.isnan(b[k])) for k in a)
+    # the same errors as a full parse
+    with pytest.raises(ConfigError, match="guidance.nolaw"):
+        runner.prepare_case("paper/straight-v1", "alos", {"guidance.nolaw.k1": 1.0})
+    with pytest.raises(ConfigError, match="guidance.alos.bogus"):
+        runner.prepare_case("paper/straight-v1", "alos", {"guidance.bogus": 1.0})
+    with pytest.raises(ConfigError, match="guidance"):
+        runner.prepare_case("paper/straight-v1", "alos", {"guidance.a.b.c": 1.0})

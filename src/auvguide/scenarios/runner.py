@@ -16,6 +16,7 @@ Overrides are dotted keys of the scenario file (``switching.radius_m``, ``autopi
 from __future__ import annotations
 
 import copy
+import dataclasses
 import json
 import math
 import os
@@ -224,13 +225,19 @@ def prepare_case(scenario, law: str | None = None, overrides: Mapping[str, Any] 
     """Validate ``scenario`` (Scenario, TOML dict, catalogue id or file) for ``law`` with ``overrides``."""
     from auvguide.guidance import get_law
 
-    s = _as_scenario(scenario)
+    s = _base_scenario(scenario)
     law_name = law or (s.laws[0] if s.laws else None)
     if not law_name:
         raise ConfigError("guidance", "no law given and the scenario lists none")
     gl = get_law(law_name)
     overrides = dict(overrides or {})
-    if overrides:
+    if overrides and all(str(k).split(".", 1)[0] == "guidance" for k in overrides):
+        # only law tables change (a tune trial's gains): the other sections stay as validated; the
+        # guidance tables are free tables that Scenario itself checks (known law, a table)
+        g = apply_overrides({"guidance": {n: dict(t) for n, t in s.guidance.items()}}, law_name, overrides)["guidance"]
+        s = dataclasses.replace(s, guidance=MappingProxyType(
+            {n: MappingProxyType(t) if isinstance(t, dict) else t for n, t in g.items()}))
+    elif overrides:
         s = parse_scenario(apply_overrides(scenario_to_doc(s), law_name, overrides))
     params = law_params_from_table(gl, s.guidance.get(law_name, {}), f"guidance.{law_name}")
     from auvguide.sim.loop import prepare_loop
@@ -264,9 +271,33 @@ _CASES: "OrderedDict[tuple, PreparedCase]" = OrderedDict()
 CASE_CACHE_SIZE = 64
 
 
-def _case_key(scenario, law, overrides) -> tuple | None:
-    """A key that changes whenever the case could: the id (or a file's path, size and mtime), or the
-    content of a TOML dict; the law; the overrides. None: not cacheable (a parsed Scenario object)."""
+# Parsed scenarios of this process before overrides (a tune worker prepares a new case for every
+# trial's gains, on the same few scenarios): loading a catalogue id reads and parses every catalogue
+# file, most of a case's preparation.
+_SCENARIOS: "OrderedDict[tuple, Scenario]" = OrderedDict()
+SCENARIO_CACHE_SIZE = 32
+
+
+def _base_scenario(scenario) -> Scenario:
+    """:func:`_as_scenario`, kept per process under :func:`_scenario_key` (errors are not cached)."""
+    if isinstance(scenario, Scenario):
+        return scenario
+    key = _scenario_key(scenario)
+    if key is None:
+        return _as_scenario(scenario)
+    s = _SCENARIOS.get(key)
+    if s is None:
+        s = _SCENARIOS[key] = _as_scenario(scenario)
+        while len(_SCENARIOS) > SCENARIO_CACHE_SIZE:
+            _SCENARIOS.popitem(last=False)
+    else:
+        _SCENARIOS.move_to_end(key)
+    return s
+
+
+def _scenario_key(scenario) -> tuple | None:
+    """The id (or a file's path, size and mtime), or the content of a TOML dict; None if not
+    cacheable."""
     if isinstance(scenario, (str, Path)):
         sc = str(scenario)
         try:
@@ -280,6 +311,15 @@ def _case_key(scenario, law, overrides) -> tuple | None:
         except (TypeError, ValueError):
             return None
     else:
+        return None
+    return head
+
+
+def _case_key(scenario, law, overrides) -> tuple | None:
+    """A key that changes whenever the case could: the id (or a file's path, size and mtime), or the
+    content of a TOML dict; the law; the overrides. None: not cacheable (a parsed Scenario object)."""
+    head = _scenario_key(scenario)
+    if head is None:
         return None
     try:
         ov = json.dumps(dict(overrides or {}), sort_keys=True, default=repr)
