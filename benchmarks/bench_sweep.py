@@ -172,7 +172,7 @@ def main(argv=None) -> int:
 
             t0 = time.perf_counter()
             with LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                              dashboard_address=None) as cluster:
+                              dashboard_address="127.0.0.1:0") as cluster:
                 print(f"loopback Dask cluster started in {time.perf_counter() - t0:.2f} s ({cluster.scheduler_address})")
                 with DaskExecutor(cluster.scheduler_address) as ex:
                     dask = run_sweep(spec, tmp / "dask", executor=ex, chunksize=args.chunksize)
