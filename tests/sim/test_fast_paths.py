@@ -146,3 +146,31 @@ def test_gain_overrides_skip_the_reparse_and_give_the_parsed_case():
         runner.prepare_case("paper/straight-v1", "alos", {"guidance.bogus": 1.0})
     with pytest.raises(ConfigError, match="guidance"):
         runner.prepare_case("paper/straight-v1", "alos", {"guidance.a.b.c": 1.0})
+
+
+def test_current_cache_gives_the_runs_drawn_afresh_and_is_not_written():
+    # simulate_prepared reuses a seed's sampled current (same model, grid and seed) across cases
+    # (a tune trial's new gains); each run must equal the run that draws its current itself
+    from auvguide.core.errors import ConfigError
+    from auvguide.scenarios import runner
+    from auvguide.sim.loop import run_plan, sample_current
+
+    for scenario in ("paper/straight-v1", "tune/lawnmower-v1"):
+        for gains in ({}, {"guidance.k1": 0.8}):
+            case = runner.cached_case(scenario, "afxtlos", gains)
+            for seed in (0, 1):
+                got = runner.simulate_prepared(case, seed)
+                again = runner.simulate_prepared(case, seed)  # from the cache
+                ref = run_plan(case.plan, np.random.default_rng(seed))
+                for name in ref.channels:
+                    assert np.array_equal(got[name], ref[name], equal_nan=True), name
+                    assert np.array_equal(again[name], ref[name], equal_nan=True), name
+                cached = runner._current_series(case.plan, seed)
+                fresh = sample_current(case.plan, np.random.default_rng(seed))
+                assert all(np.array_equal(a, b) for a, b in zip(cached, fresh))  # not written by the runs
+    plan = runner.cached_case("paper/straight-v1", "afxtlos", {}).plan
+    cur = sample_current(plan, np.random.default_rng(0))
+    with pytest.raises(ConfigError, match="current"):
+        run_plan(plan, current=(cur[0], cur[1]))
+    with pytest.raises(ConfigError, match="current"):
+        run_plan(plan, current=(cur[0][:-1], cur[1], cur[2]))

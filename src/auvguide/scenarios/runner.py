@@ -346,6 +346,34 @@ def cached_case(scenario, law: str | None = None, overrides: Mapping[str, Any] |
     return case
 
 
+# Sampled currents of this process by (current model, grid, seed): a run's current depends on nothing
+# else (``numpy.random.default_rng(seed)`` feeds only it), and a tune trial runs the same seeds on the
+# same scenarios as every other trial, with new gains. Sweeps over many seeds just cycle the cache.
+_CURRENTS: "OrderedDict[tuple, tuple]" = OrderedDict()
+CURRENT_CACHE_SIZE = 32
+CURRENT_CACHE_MAX_TICKS = 100_000
+
+
+def _current_series(plan, seed: int) -> tuple:
+    from auvguide.sim.loop import sample_current
+
+    key = (plan.current, plan.n_ticks, plan.h, seed)
+    try:
+        hash(key)
+    except TypeError:
+        key = None
+    if key is None or plan.n_ticks > CURRENT_CACHE_MAX_TICKS:
+        return sample_current(plan, np.random.default_rng(seed))
+    cur = _CURRENTS.get(key)
+    if cur is None:
+        cur = _CURRENTS[key] = sample_current(plan, np.random.default_rng(seed))
+        while len(_CURRENTS) > CURRENT_CACHE_SIZE:
+            _CURRENTS.popitem(last=False)
+    else:
+        _CURRENTS.move_to_end(key)
+    return cur
+
+
 def simulate_prepared(case: PreparedCase, seed: int):
     """Run ``case`` with disturbance seed ``seed``; a :class:`~auvguide.sim.result.SimulationResult`."""
     from auvguide.sim.loop import simulate
@@ -356,7 +384,7 @@ def simulate_prepared(case: PreparedCase, seed: int):
     if case.plan is not None:
         from auvguide.sim.loop import run_plan
 
-        return run_plan(case.plan, np.random.default_rng(int(seed)), meta)
+        return run_plan(case.plan, None, meta, current=_current_series(case.plan, int(seed)))
     return simulate(
         case.waypoints,
         case.law,

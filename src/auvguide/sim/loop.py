@@ -775,8 +775,10 @@ def prepare_loop(
 _WRITTEN_ARGS = (1, 11)
 
 
-def run_plan(plan: LoopPlan, rng: np.random.Generator | None = None, meta: dict | None = None) -> SimulationResult:
-    """Run ``plan`` once: sample the current with ``rng``, run the compiled loop, wrap the record."""
+def sample_current(plan: LoopPlan, rng: np.random.Generator | None = None) -> tuple[np.ndarray, ...]:
+    """The current of one run of ``plan`` drawn with ``rng``: ``(Vc, betaVc, w_c)`` on the plan's
+    ``n_ticks`` base steps, checked finite, C-contiguous float64 (what :func:`run_plan` passes to
+    the loop, which only reads them)."""
     n_ticks = plan.n_ticks
     series = plan.current.sample(n_ticks, plan.h, rng)
     cur = []
@@ -787,6 +789,21 @@ def run_plan(plan: LoopPlan, rng: np.random.Generator | None = None, meta: dict 
         if not a.flags.writeable:
             a = a.copy()
         cur.append(a)
+    return tuple(cur)
+
+
+def run_plan(plan: LoopPlan, rng: np.random.Generator | None = None, meta: dict | None = None, *,
+             current: tuple[np.ndarray, ...] | None = None) -> SimulationResult:
+    """Run ``plan`` once: sample the current with ``rng``, run the compiled loop, wrap the record.
+    ``current``: a series :func:`sample_current` returned for this plan's current model and grid,
+    used instead of drawing one (``rng`` is then unused); the loop does not write it."""
+    if current is None:
+        cur = sample_current(plan, rng)
+    else:
+        cur = tuple(current)
+        if len(cur) != 3 or any(not isinstance(a, np.ndarray) or a.dtype != np.float64 or a.shape != (plan.n_ticks,)
+                                or not a.flags.c_contiguous or not a.flags.writeable for a in cur):
+            raise ConfigError("current", f"must be sample_current's three float64 arrays of {plan.n_ticks} values")
     args = list(plan.args)
     for j in _WRITTEN_ARGS:
         args[j] = args[j].copy()
