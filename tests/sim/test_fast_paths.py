@@ -96,3 +96,81 @@ def test_cached_run_case_equals_a_fresh_preparation(tmp_path):
     b = runner.run_case(str(path), "alos", {}, 0)
     assert b["rmse_cross_track_m"] != a["rmse_cross_track_m"]
     assert runner.cached_case(str(path), "alos", {}).switching.R == 6.0
+
+
+def test_loop_through_the_law_pointer_equals_the_loop_through_the_dispatcher():
+    # run_plan hands the compiled loop a _LawPointer (address looked up once); the dispatcher itself
+    # is the reference argument: both must give the same record for every law
+    from auvguide.guidance import get_law
+    from auvguide.sim.loop import INFO_N, SimConfig, compiled_loop, law_argument, prepare_loop
+    from auvguide.sim.result import N_CH
+
+    cfg = SimConfig(t_max=30.0, run_on=None)
+    cur = C.PaperCurrent(t_change=10.0).sample(601, 0.05, np.random.default_rng(1))
+    for law in ("los", "ilos", "alos", "fxtlos", "afxtlos", "tvld-afxtlos"):
+        plan = prepare_loop([[0, 0, 0], [-5, 50, 2.5], [-25, 150, 25]], law, config=cfg)
+        kernel = get_law(law).kernel
+        ptr = law_argument(kernel)
+        assert law_argument(kernel) is ptr and ptr is not kernel
+        recs = []
+        for arg in (kernel, ptr):
+            args = [a.copy() for a in plan.args]
+            rec = np.full((N_CH, plan.n_rec_max), np.nan)
+            n = compiled_loop()(arg, *args, *[np.ascontiguousarray(a) for a in cur], rec, np.empty(plan.n_waypoints),
+                                np.empty_like(args[11]), np.zeros(INFO_N))
+            recs.append(rec[:, :n])
+        assert recs[0].shape[1] > 100 and np.array_equal(recs[0], recs[1], equal_nan=True), law
+
+
+def test_gain_overrides_skip_the_reparse_and_give_the_parsed_case():
+    # overrides of guidance keys only (a tune trial) replace the law tables of the cached parsed
+    # scenario; any other key re-parses the whole document. Both must give the same case and run.
+    from auvguide.core.errors import ConfigError
+    from auvguide.scenarios import runner
+
+    for scenario, law, gains in (("paper/straight-v1", "afxtlos", {"guidance.k1": 0.7, "guidance.Delta_h": 12.0}),
+                                 ("paper/curved-v1", "alos", {"guidance.alos.Delta_h": 9.0}),
+                                 ("tune/lawnmower-v1", "los", {"guidance.afxtlos.k1": 0.3})):
+        fast = runner.prepare_case(scenario, law, gains)
+        record_every = runner._base_scenario(scenario).sim.record_every
+        full = runner.prepare_case(scenario, law, {**gains, "sim.record_every": record_every})  # same value
+        assert fast.law_params == full.law_params and fast.config == full.config
+        assert np.array_equal(fast.waypoints, full.waypoints)
+        a = runner.case_metrics(fast, runner.simulate_prepared(fast, 2))
+        b = runner.case_metrics(full, runner.simulate_prepared(full, 2))
+        assert all(a[k] == b[k] or (math.isnan(a[k]) and math.isnan(b[k])) for k in a)
+    # the same errors as a full parse
+    with pytest.raises(ConfigError, match="guidance.nolaw"):
+        runner.prepare_case("paper/straight-v1", "alos", {"guidance.nolaw.k1": 1.0})
+    with pytest.raises(ConfigError, match="guidance.alos.bogus"):
+        runner.prepare_case("paper/straight-v1", "alos", {"guidance.bogus": 1.0})
+    with pytest.raises(ConfigError, match="guidance"):
+        runner.prepare_case("paper/straight-v1", "alos", {"guidance.a.b.c": 1.0})
+
+
+def test_current_cache_gives_the_runs_drawn_afresh_and_is_not_written():
+    # simulate_prepared reuses a seed's sampled current (same model, grid and seed) across cases
+    # (a tune trial's new gains); each run must equal the run that draws its current itself
+    from auvguide.core.errors import ConfigError
+    from auvguide.scenarios import runner
+    from auvguide.sim.loop import run_plan, sample_current
+
+    for scenario in ("paper/straight-v1", "tune/lawnmower-v1"):
+        for gains in ({}, {"guidance.k1": 0.8}):
+            case = runner.cached_case(scenario, "afxtlos", gains)
+            for seed in (0, 1):
+                got = runner.simulate_prepared(case, seed)
+                again = runner.simulate_prepared(case, seed)  # from the cache
+                ref = run_plan(case.plan, np.random.default_rng(seed))
+                for name in ref.channels:
+                    assert np.array_equal(got[name], ref[name], equal_nan=True), name
+                    assert np.array_equal(again[name], ref[name], equal_nan=True), name
+                cached = runner._current_series(case.plan, seed)
+                fresh = sample_current(case.plan, np.random.default_rng(seed))
+                assert all(np.array_equal(a, b) for a, b in zip(cached, fresh))  # not written by the runs
+    plan = runner.cached_case("paper/straight-v1", "afxtlos", {}).plan
+    cur = sample_current(plan, np.random.default_rng(0))
+    with pytest.raises(ConfigError, match="current"):
+        run_plan(plan, current=(cur[0], cur[1]))
+    with pytest.raises(ConfigError, match="current"):
+        run_plan(plan, current=(cur[0][:-1], cur[1], cur[2]))

@@ -459,6 +459,39 @@ def loop_signature():
     return types.int64(law_t, a1, a1, a2, a1, a1, a1, a1, a1, a1, a1, a1, a1, a1, a1, a1, a2, a1, a1, a1)
 
 
+class _LawPointer:
+    """A law kernel as the loop's first-class function argument, its machine-code address looked
+    up once. Passing the dispatcher itself makes numba resolve its compile result on every call
+    (typing and unboxing the argument, ~0.2 ms a run); this object carries the FunctionType
+    (``_numba_type_``) and the address (the ``__wrapper_address__`` protocol) instead."""
+
+    __slots__ = ("_numba_type_", "_address", "kernel")
+
+    def __init__(self, kernel, law_type):
+        from numba.experimental.function_type import _get_wrapper_address
+
+        self.kernel = kernel  # keeps the compiled library alive
+        self._numba_type_ = law_type
+        self._address = _get_wrapper_address(kernel, law_type.signature)
+
+    def __wrapper_address__(self):
+        return self._address
+
+
+_LAW_POINTERS: dict[int, "_LawPointer"] = {}
+
+
+def law_argument(kernel):
+    """What the compiled loop is given for a law kernel: a :class:`_LawPointer` (made once per
+    kernel), or the kernel itself without numba."""
+    if not HAVE_NUMBA or not hasattr(kernel, "get_compile_result"):
+        return kernel
+    ptr = _LAW_POINTERS.get(id(kernel))
+    if ptr is None or ptr.kernel is not kernel:
+        ptr = _LAW_POINTERS[id(kernel)] = _LawPointer(kernel, loop_signature().args[0])
+    return ptr
+
+
 def compiled_loop():
     """The closed-loop kernel ready to call: compiled (or loaded from the cache) for
     :func:`loop_signature` on first use; the plain Python function under ``AUVGUIDE_NO_JIT=1``."""
@@ -742,8 +775,10 @@ def prepare_loop(
 _WRITTEN_ARGS = (1, 11)
 
 
-def run_plan(plan: LoopPlan, rng: np.random.Generator | None = None, meta: dict | None = None) -> SimulationResult:
-    """Run ``plan`` once: sample the current with ``rng``, run the compiled loop, wrap the record."""
+def sample_current(plan: LoopPlan, rng: np.random.Generator | None = None) -> tuple[np.ndarray, ...]:
+    """The current of one run of ``plan`` drawn with ``rng``: ``(Vc, betaVc, w_c)`` on the plan's
+    ``n_ticks`` base steps, checked finite, C-contiguous float64 (what :func:`run_plan` passes to
+    the loop, which only reads them)."""
     n_ticks = plan.n_ticks
     series = plan.current.sample(n_ticks, plan.h, rng)
     cur = []
@@ -754,6 +789,21 @@ def run_plan(plan: LoopPlan, rng: np.random.Generator | None = None, meta: dict 
         if not a.flags.writeable:
             a = a.copy()
         cur.append(a)
+    return tuple(cur)
+
+
+def run_plan(plan: LoopPlan, rng: np.random.Generator | None = None, meta: dict | None = None, *,
+             current: tuple[np.ndarray, ...] | None = None) -> SimulationResult:
+    """Run ``plan`` once: sample the current with ``rng``, run the compiled loop, wrap the record.
+    ``current``: a series :func:`sample_current` returned for this plan's current model and grid,
+    used instead of drawing one (``rng`` is then unused); the loop does not write it."""
+    if current is None:
+        cur = sample_current(plan, rng)
+    else:
+        cur = tuple(current)
+        if len(cur) != 3 or any(not isinstance(a, np.ndarray) or a.dtype != np.float64 or a.shape != (plan.n_ticks,)
+                                or not a.flags.c_contiguous or not a.flags.writeable for a in cur):
+            raise ConfigError("current", f"must be sample_current's three float64 arrays of {plan.n_ticks} values")
     args = list(plan.args)
     for j in _WRITTEN_ARGS:
         args[j] = args[j].copy()
@@ -761,7 +811,7 @@ def run_plan(plan: LoopPlan, rng: np.random.Generator | None = None, meta: dict 
     switch_ticks = np.empty(plan.n_waypoints)
     x_end = np.empty_like(args[11])
     info = np.zeros(INFO_N)
-    n_rec = int(compiled_loop()(plan.law.kernel, *args, *cur, rec, switch_ticks, x_end, info))
+    n_rec = int(compiled_loop()(law_argument(plan.law.kernel), *args, *cur, rec, switch_ticks, x_end, info))
     h = plan.h
     m = dict(plan.meta)
     m.update({
@@ -775,8 +825,8 @@ def run_plan(plan: LoopPlan, rng: np.random.Generator | None = None, meta: dict 
     if meta:
         m.update(meta)
     # channel j is row j of the record: contiguous views, no copies
-    return SimulationResult({name: rec[j, :n_rec] for j, name in enumerate(CHANNELS)}, meta=m,
-                            status=STATUS_NAMES[int(info[INFO_STATUS])], t_complete=float(info[INFO_T_COMPLETE]))
+    return SimulationResult.from_record(rec, n_rec, meta=m, status=STATUS_NAMES[int(info[INFO_STATUS])],
+                                        t_complete=float(info[INFO_T_COMPLETE]))
 
 
 def simulate(
