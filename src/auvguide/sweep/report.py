@@ -211,23 +211,25 @@ def _safe(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "_", name)
 
 
-def _box_plot(runs: pd.DataFrame, metric: str, laws: list[str], path: Path) -> None:
+def _box_plot(runs: pd.DataFrame, metric: str, laws: list[str], path: Path):
     from matplotlib.figure import Figure
 
     data = [runs.loc[runs["law"] == law, metric].dropna().to_numpy() for law in laws]
     keep = [(law, d) for law, d in zip(laws, data) if d.size]
-    fig = Figure(figsize=(1.6 + 1.3 * max(1, len(keep)), 3.6), layout="constrained")
+    # wide enough for the title at any law count (it was cut at one or two laws); the run count on its own line
+    fig = Figure(figsize=(max(4.8, 1.6 + 1.3 * max(1, len(keep))), 3.8), layout="constrained")
     ax = fig.add_subplot()
     if keep:
         ax.boxplot([d for _, d in keep], tick_labels=[law for law, _ in keep])
     ax.set_ylabel(_short(metric))
-    ax.set_title(f"{_short(metric)} per law ({sum(d.size for _, d in keep)} runs)")
+    ax.set_title(f"{_short(metric)} per law\n(n = {sum(d.size for _, d in keep)} runs)", fontsize=10)
     ax.grid(True, axis="y", alpha=0.3)
     fig.savefig(path, dpi=100)
+    return fig
 
 
 def _heatmap(runs: pd.DataFrame, metric: str, laws: list[str], pair: tuple[str, str], all_df: pd.DataFrame,
-             path: Path) -> None:
+             path: Path):
     from matplotlib.figure import Figure
 
     px, py = pair
@@ -247,10 +249,20 @@ def _heatmap(runs: pd.DataFrame, metric: str, laws: list[str], pair: tuple[str, 
         ax.set_title(law)
         for (i, j), v in np.ndenumerate(grid):
             ax.text(j, i, _fmt(float(v)) if np.isfinite(v) else "n/a", ha="center", va="center", fontsize=7,
-                    color="white")
+                    color=_label_colour(im, v))
         fig.colorbar(im, ax=ax, shrink=0.85)
     fig.suptitle(f"mean {_short(metric)} over seeds")
     fig.savefig(path, dpi=100)
+    return fig
+
+
+def _label_colour(im, v: float) -> str:
+    """Black on bright cells, white on dark ones (relative luminance of the cell's colour, WCAG 2)."""
+    if not np.isfinite(v):
+        return "black"  # NaN cells are drawn blank (white background)
+    r, g, b, _ = im.cmap(im.norm(v))
+    lin = [c / 12.92 if c <= 0.04045 else ((c + 0.055) / 1.055) ** 2.4 for c in (r, g, b)]
+    return "black" if 0.2126 * lin[0] + 0.7152 * lin[1] + 0.0722 * lin[2] > 0.179 else "white"
 
 
 REPORT = "report.md"
