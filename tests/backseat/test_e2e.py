@@ -22,6 +22,14 @@ def _events(path):
     return [json.loads(l) for l in path.read_text().splitlines() if l.strip()]
 
 
+#: RMSE of y_e over the whole mission (m), measured on this mission (current 0.1 m/s, lockstep at 20x)
+RMSE_Y_E = {
+    ("los", "oms"): 5.23, ("los", "omp"): 7.22, ("ilos", "oms"): 5.34, ("ilos", "omp"): 6.81,
+    ("alos", "oms"): 6.33, ("alos", "omp"): 6.29, ("fxtlos", "oms"): 4.41, ("fxtlos", "omp"): 5.78,
+    ("afxtlos", "oms"): 4.48, ("afxtlos", "omp"): 4.72, ("tvld-afxtlos", "oms"): 4.56, ("tvld-afxtlos", "omp"): 4.74,
+}
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("mode", ["oms", "omp"])
 @pytest.mark.parametrize("law", LAWS)
@@ -46,7 +54,11 @@ def test_field_mission_completes(tmp_path, frontseat, law, mode):
     wp = np.array(run.meta["waypoints_ned"])
     assert np.hypot(end["x"] - wp[-1, 0], end["y"] - wp[-1, 1]) < 10.0
     le = leg_errors(run)
-    assert le.loc["all", "rmse_y_e"] < 10.0 and le.loc["all", "rmse_z_e"] < 1.0
+    # pinned to what the run gives (lockstep: deterministic up to a lockstep timeout on a loaded machine);
+    # a wrong sign or gain in the backseat path moves these by far more than the tolerance
+    y_ref, z_max = RMSE_Y_E[(law, mode)], 0.15
+    assert le.loc["all", "rmse_y_e"] == pytest.approx(y_ref, rel=0.12), le.loc["all", "rmse_y_e"]
+    assert le.loc["all", "rmse_z_e"] < z_max, le.loc["all", "rmse_z_e"]
     # commands were sent every tick while active, in the requested mode
     sent = [l.split("\t")[3] for l in (tmp_path / "bs" / "raw.log").read_text().splitlines() if l.split("\t")[2] == ">"]
     n_cmd = sum(s.startswith("$OMS" if mode == "oms" else "$OMP") for s in sent)
