@@ -145,3 +145,117 @@ def test_a_serial_device_is_opened_exclusively():
         b.close()
         os.close(slave)
         os.close(master)
+
+
+def _listener(port=0, backlog=1):
+    s = socket.socket()
+    s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    s.bind(("127.0.0.1", port))
+    s.listen(backlog)
+    return s
+
+
+def test_a_reconnect_to_a_host_that_does_not_answer_does_not_stall_the_loop():
+    # The link comes up, is lost, and the port is then held by a listener whose accept queue is full:
+    # the kernel drops further SYNs, so pyserial's connect hangs for its 5 s timeout. That open runs in
+    # a background thread; every call the loop makes per cycle must return at once meanwhile.
+    import threading
+
+    srv = _listener()
+    port = srv.getsockname()[1]
+    link = Link(f"socket://127.0.0.1:{port}", reconnect_interval_s=0.2)
+    fill = []
+    try:
+        assert link.poll()
+        conn, _ = srv.accept()
+        srv.close()
+        conn.close()
+        for _ in range(100):
+            link.read_lines()
+            if not link.connected:
+                break
+            time.sleep(0.02)
+        assert not link.connected
+        full = _listener(port, backlog=0)
+        for _ in range(3):
+            c = socket.socket()
+            c.setblocking(False)
+            try:
+                c.connect(("127.0.0.1", port))
+            except BlockingIOError:
+                pass
+            fill.append(c)
+        time.sleep(0.2)
+        link.pop_events()
+        worst = {}
+        t_end = time.monotonic() + 1.5
+        pending = 0
+        while time.monotonic() < t_end:  # the driver's cycle: poll, events, read, write, wait
+            for name, call in (("poll", link.poll), ("pop_events", link.pop_events),
+                               ("read_lines", link.read_lines), ("write", lambda: link.write(b"$OSD,G*00\r\n")),
+                               ("wait_readable", lambda: link.wait_readable(0.0))):
+                t0 = time.monotonic()
+                r = call()
+                worst[name] = max(worst.get(name, 0.0), time.monotonic() - t0)
+                if name in ("poll", "write"):
+                    assert r is False
+                if name == "read_lines":
+                    assert r == []
+            pending += link.opening
+            time.sleep(0.05)
+        assert not link.connected and pending > 10, pending  # the open was pending, never done
+        assert max(worst.values()) < 0.05, worst
+        failures_before = link.stats.write_failures
+        assert failures_before > 10
+        # a real listener appears on that port: the link comes back (the pending connect is refused
+        # or answered; either way a later attempt, or this one, succeeds)
+        for c in fill:
+            c.close()
+        full.close()
+        srv = _listener(port)
+        t0 = time.monotonic()
+        while not link.poll() and time.monotonic() - t0 < 15:
+            link.read_lines()
+            time.sleep(0.05)
+        assert link.connected, link.stats
+        assert link.stats.opens == 2
+        conn, _ = srv.accept()
+        conn.sendall(b"$OJW,1*00\r\n")
+        assert _read_until(link, 1) == [b"$OJW,1*00"]
+        assert link.write(b"$OSD,G*00\r\n")
+        kinds = [k for k, _, _ in link.pop_events()]
+        assert kinds[-1] == "link_open" and set(kinds) <= {"link_open", "link_open_failed"}, kinds
+        conn.close()
+    finally:
+        link.close()
+        for c in fill:
+            c.close()
+        srv.close()
+    assert not link.opening
+    assert not [t for t in threading.enumerate() if t.name.startswith("link-open")]
+
+
+def test_close_waits_for_a_pending_background_open_and_discards_it():
+    import threading
+
+    srv = _listener()
+    port = srv.getsockname()[1]
+    link = Link(f"socket://127.0.0.1:{port}", reconnect_interval_s=0.0)
+    try:
+        assert link.poll()
+        conn, _ = srv.accept()
+        conn.close()
+        for _ in range(100):
+            link.read_lines()
+            if not link.connected:
+                break
+            time.sleep(0.02)
+        assert not link.connected
+        assert not link.poll()  # the re-open now runs in a thread
+        link.close()
+        assert not link.opening and not link.connected
+        assert not [t for t in threading.enumerate() if t.name.startswith("link-open")]
+        assert link.stats.opens in (1, 2)
+    finally:
+        link.close()
+        srv.close()

@@ -9,6 +9,12 @@ reconnection (its start was lost).
 
 * A serial device is opened with pyserial's ``exclusive=True`` (an ``flock`` on POSIX): a second
   process on the same device fails to open it (``DeviceBusy`` from :func:`open_first`).
+* Only the first open (and an explicit :meth:`Link.open`) runs in the caller's thread. Every later
+  open from ``poll`` runs in a daemon thread, one at a time, so a ``socket://`` host that does not
+  answer (pyserial's 5 s connect timeout) never blocks the loop: while it is pending ``read_lines``
+  returns nothing and ``write`` returns False, as while the link is down. A successful open installs
+  the new port under the link's lock (a ``link_open`` event) and the next call uses it; ``close``
+  waits for a pending open and discards its port.
 * Every failed open is reported as a ``link_open_failed`` event with the OS/pyserial reason.
 * Closing a ``socket://`` port does not sleep (pyserial's ``close`` waits 0.3 s "for quick
   reconnects"; here the socket is shut down and closed directly), so a lost link never stalls the
@@ -21,6 +27,7 @@ from __future__ import annotations
 import os
 import re
 import select
+import threading
 import time
 from dataclasses import dataclass, field
 
@@ -89,6 +96,10 @@ class Link:
         self._clock = clock
         self._ser: serial.SerialBase | None = None
         self._next_try = -1e300
+        self._lock = threading.RLock()
+        self._opener: threading.Thread | None = None
+        self._attempted = False  # the first open runs in the caller's thread, every later one in a thread
+        self._generation = 0  # bumped by close(): a background open started before it is discarded
         self.splitter = LineSplitter()
         self.stats = LinkStats()
 
@@ -98,30 +109,31 @@ class Link:
     def connected(self) -> bool:
         return self._ser is not None
 
+    @property
+    def opening(self) -> bool:
+        """True while a background open is pending."""
+        return self._opener is not None
+
     def _event(self, kind: str, detail: str) -> None:
-        self.stats.events.append((kind, detail, time.monotonic()))
+        with self._lock:
+            self.stats.events.append((kind, detail, time.monotonic()))
 
     def pop_events(self) -> list:
         """``(kind, detail, t_mono)`` of each link event since the last call (``t_mono``: when it happened)."""
-        ev, self.stats.events = self.stats.events, []
+        with self._lock:
+            ev, self.stats.events = self.stats.events, []
         return ev
 
-    def open(self) -> bool:
-        """Try to open now; True when connected."""
-        if self._ser is not None:
-            return True
+    def _connect(self):
+        """Open a new port; ``(port, None)`` or ``(None, reason)``. Touches no link state."""
         try:
-            self._ser = serial.serial_for_url(
+            ser = serial.serial_for_url(
                 self.url, baudrate=self.baudrate, bytesize=serial.EIGHTBITS, parity=serial.PARITY_NONE,
                 stopbits=serial.STOPBITS_ONE, timeout=0, write_timeout=self.write_timeout_s, exclusive=True,
             )
         except (serial.SerialException, OSError, ValueError) as exc:
-            self.stats.open_failures += 1
-            self.stats.last_error = str(exc) or type(exc).__name__
-            self._next_try = self._clock() + self.reconnect_interval_s
-            self._event("link_open_failed", self.stats.last_error)
-            return False
-        sock = getattr(self._ser, "_socket", None)  # socket://: no Nagle delay on small sentences
+            return None, str(exc) or type(exc).__name__
+        sock = getattr(ser, "_socket", None)  # socket://: no Nagle delay on small sentences
         if sock is not None:
             try:
                 import socket
@@ -129,16 +141,60 @@ class Link:
                 sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
             except OSError:
                 pass
-        self.splitter.reset()
-        self.stats.opens += 1
-        self._event("link_open", self.url)
-        return True
+        return ser, None
+
+    def _install(self, ser, err: str | None) -> bool:
+        """Record the result of an open (under the lock); True when connected."""
+        with self._lock:
+            if ser is None:
+                self.stats.open_failures += 1
+                self.stats.last_error = err
+                self._next_try = self._clock() + self.reconnect_interval_s
+                self._event("link_open_failed", err)
+                return False
+            self.splitter.reset()
+            self._ser = ser
+            self.stats.opens += 1
+            self._event("link_open", self.url)
+            return True
+
+    def open(self) -> bool:
+        """Try to open now, in the caller's thread; True when connected. False at once while a
+        background open (from :meth:`poll`) is pending."""
+        with self._lock:
+            if self._ser is not None:
+                return True
+            if self._opener is not None:
+                return False
+            self._attempted = True
+        ser, err = self._connect()
+        return self._install(ser, err)
+
+    def _open_in_background(self, generation: int) -> None:
+        ser, err = self._connect()
+        with self._lock:
+            if generation == self._generation and self._ser is None:
+                self._install(ser, err)
+                ser = None
+            self._opener = None
+        if ser is not None:  # closed meanwhile: the port is not wanted
+            self._discard(ser)
 
     def poll(self) -> bool:
-        """Re-open a lost link when its retry time has come; True when connected."""
-        if self._ser is None and self._clock() >= self._next_try:
-            self.open()
-        return self._ser is not None
+        """Re-open a lost link when its retry time has come; True when connected. The first open runs
+        here; every later one in a daemon thread (the call returns at once, False until it succeeded)."""
+        with self._lock:
+            if self._ser is not None:
+                return True
+            if self._opener is not None or self._clock() < self._next_try:
+                return False
+            first = not self._attempted
+            if not first:
+                self._opener = threading.Thread(target=self._open_in_background, args=(self._generation,),
+                                                name=f"link-open {self.url}", daemon=True)
+                self._opener.start()
+                return False
+        return self.open()
 
     def _lost(self, exc: BaseException) -> None:
         self.stats.disconnects += 1
@@ -150,9 +206,13 @@ class Link:
 
     def _close_port(self) -> None:
         """Close the port without pyserial's 0.3 s sleep of ``socket://``; never raises."""
-        ser, self._ser = self._ser, None
-        if ser is None:
-            return
+        with self._lock:
+            ser, self._ser = self._ser, None
+        if ser is not None:
+            self._discard(ser)
+
+    @staticmethod
+    def _discard(ser) -> None:
         sock = getattr(ser, "_socket", None)
         try:
             if sock is not None:
@@ -171,6 +231,13 @@ class Link:
             pass
 
     def close(self) -> None:
+        """Close the port; a pending background open is waited for (at most pyserial's connect
+        timeout) and its port discarded, so no thread outlives this call."""
+        with self._lock:
+            self._generation += 1
+            opener = self._opener
+        if opener is not None and opener is not threading.current_thread():
+            opener.join()
         self._close_port()
 
     # -- I/O -----------------------------------------------------------------------------------
@@ -178,16 +245,17 @@ class Link:
     def wait_readable(self, timeout_s: float) -> bool:
         """Block up to ``timeout_s`` (wall) until bytes may be read. Uses ``select`` on ports with a
         file descriptor (sockets, ttys); sleeps briefly otherwise (``loop://``)."""
-        if self._ser is None:
+        ser = self._ser
+        if ser is None:
             time.sleep(max(0.0, min(timeout_s, 0.01)))
             return False
         try:
-            fd = self._ser.fileno()
+            fd = ser.fileno()
         except Exception:  # noqa: BLE001 - loop:// and others have no descriptor
             fd = None
         if fd is None:
             try:
-                if self._ser.in_waiting:
+                if ser.in_waiting:
                     return True
             except Exception:  # noqa: BLE001
                 return False
@@ -201,12 +269,13 @@ class Link:
 
     def read_lines(self) -> list[bytes | Garbage]:
         """All complete lines available now (non-blocking)."""
-        if self._ser is None:
+        ser = self._ser
+        if ser is None:
             return []
         out: list[bytes | Garbage] = []
         try:
             for _ in range(64):
-                data = self._ser.read(4096)
+                data = ser.read(4096)
                 if not data:
                     break
                 self.stats.bytes_in += len(data)
@@ -219,11 +288,12 @@ class Link:
 
     def write(self, data: bytes) -> bool:
         """Write all of ``data``; False (and the link marked lost) on failure."""
-        if self._ser is None:
+        ser = self._ser
+        if ser is None:
             self.stats.write_failures += 1
             return False
         try:
-            n = self._ser.write(data)
+            n = ser.write(data)
         except (serial.SerialException, OSError) as exc:
             self.stats.write_failures += 1
             self._lost(exc)
