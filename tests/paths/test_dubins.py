@@ -164,6 +164,30 @@ def test_every_feasible_word_reaches_the_goal_and_shortest_is_the_minimum(x0, y0
         assert np.max(menger_curvature(xy)) <= (1 / r) * (1 + 1e-6)
 
 
+def test_a_sub_round_off_arc_is_no_path():
+    # hypothesis found it (explore profile, seed 118): equal poses with heading -5e-324 gave an LSL whose
+    # last arc was 5e-324 rad, a path of positive length that sampling at length / 9 could not cut
+    p = dubins_3d((0.0, 0.0, 0.0, -5e-324), (0.0, 0.0, 0.0, -5e-324), 1.0, gamma_max=0.5)
+    assert p.length == 0.0
+    pts, _ = p.sample(1.0)
+    assert len(pts) == 1 and np.allclose(pts[0], 0.0)
+
+
+def test_coincident_poses_lsr_may_differ_by_two_whole_turns_under_rotation_never_by_a_fraction():
+    # the example hypothesis found (seed 100 of the explore profile): start == goal, rotated by 1 rad
+    x = 1.978515625
+    a = dubins_words((x, x, x), (x, x, x), 1.0)
+    c, s = math.cos(1.0), math.sin(1.0)
+    q = (c * x - s * x + 7.0, s * x + c * x - 3.0, x + 1.0)
+    b = dubins_words(q, q, 1.0)
+    assert dubins_shortest((x, x, x), (x, x, x), 1.0).length == 0.0  # LSR with three empty parts
+    assert a["LSR"].length == 0.0 and abs(b["LSR"].length - 4 * math.pi) < 1e-6  # two whole turns apart
+    for w in WORDS:
+        if a[w] is not None and b[w] is not None:
+            d = abs(a[w].length - b[w].length)
+            assert min(abs(d - k * 2 * math.pi) for k in (0, 1, 2)) < 1e-6, w
+
+
 @settings(max_examples=100, deadline=None)
 @given(coord, coord, heading, coord, coord, heading, radius, st.floats(-np.pi, np.pi))
 def test_rotating_and_translating_the_problem_keeps_the_lengths(x0, y0, p0, x1, y1, p1, r, rot):
@@ -173,9 +197,16 @@ def test_rotating_and_translating_the_problem_keeps_the_lengths(x0, y0, p0, x1, 
                      (c * x1 - s * y1 + 7.0, s * x1 + c * y1 - 3.0, p1 + rot), r)
     for w in WORDS:
         if a[w] is not None and b[w] is not None:
-            # lengths agree unless a normalised arc sits at the 0 / 2 pi wrap (round-off)
+            # A word's length is discontinuous where one of its arcs sits at the 0 / 2 pi wrap: there the
+            # round-off of rotating the problem can turn an arc of 0 into a full turn. Coincident poses put
+            # BOTH arcs of LSR / RSL there (the middle segment is p = sqrt(p_sq) with p_sq ~ 1e-16 of
+            # round-off, i.e. p ~ 1e-8, which shifts each arc by ~p/2, far beyond the 1e-10 snap), so the
+            # lengths may then differ by two full turns (this was the flaky case: start == goal, LSR
+            # 0 vs 4 pi r). Anything else than whole turns is a real difference.
             d = abs(a[w].length - b[w].length)
-            assert d < 1e-7 * (1 + a[w].length) or abs(d - 2 * math.pi * r) < 1e-6 * (1 + a[w].length)
+            turns = round(d / (2 * math.pi * r))
+            assert turns <= 2, (w, a[w].length, b[w].length)
+            assert abs(d - turns * 2 * math.pi * r) < 1e-6 * (1 + max(a[w].length, b[w].length)), (w, d)
 
 
 # ---------------------------------------------------------------------------------------------- 3-D

@@ -49,13 +49,16 @@ WORDS: tuple[str, ...] = ("LSL", "RSR", "LSR", "RSL", "RLR", "LRL")
 HELIX_ARCS = {"first": 0, "middle": 1, "last": 2}
 HELIX_MODES = ("turns", "radius")
 
-_SNAP = 1e-10  # normalised angles closer than this to 2 pi are snapped to 0 (round-off, not a turn)
+_SNAP = 1e-10  # normalised angles closer than this to 0 or 2 pi are snapped to 0 (round-off, not a turn)
 
 
 def _mod2pi(a: float) -> float:
-    """``a`` modulo 2 pi in ``[0, 2 pi)``; values within round-off of 2 pi become 0."""
+    """``a`` modulo 2 pi in ``[0, 2 pi)``; values within round-off of 0 or of 2 pi become 0.
+
+    Snapping near 0 too keeps a sub-round-off arc (for example 5e-324 rad between two equal headings)
+    from making a path of positive but meaningless length, which no spacing can sample."""
     m = a % TWO_PI
-    if TWO_PI - m < _SNAP:
+    if m < _SNAP or TWO_PI - m < _SNAP:
         return 0.0
     return m
 
