@@ -9,7 +9,9 @@ with one: classic LOS (the real kernel, the mission's gains) that, once the fron
 depth beyond ``FAULT_DEPTH_M`` (the ``$C`` depth, converted by the real navigation code),
 
 * ``faulty-raise``: raises ``ZeroDivisionError`` (as a division by a vanishing term would);
-* ``faulty-nan``: returns a NaN pitch command.
+* ``faulty-nan``: returns a NaN pitch command;
+* ``faulty-hang``: hangs once for ``HANG_S`` of wall time (as a call that blocks would), for the
+  monitor thread's ``loop_stalled`` trip while the loop is stuck in the law.
 
 They are registered through the public registry, as a user's own law would be; everything else is
 the real CLI, driver, link and frontseat.
@@ -44,6 +46,22 @@ def _nan_kernel(p, s, seg, pos, crab, dt, s_next, diag):
     return psi_d, theta_d
 
 
+HANG_S = 2.0
+"""Wall time (s) the ``faulty-hang`` law blocks, once, at its first step beyond ``FAULT_DEPTH_M``."""
+_hung = []
+
+
+def _hang_kernel(p, s, seg, pos, crab, dt, s_next, diag):
+    psi_d, theta_d = _los.kernel(p, s, seg, pos, crab, dt, s_next, diag)
+    if pos[2] > FAULT_DEPTH_M and not _hung:
+        import time
+
+        _hung.append(time.monotonic())
+        time.sleep(HANG_S)
+    return psi_d, theta_d
+
+
+register(GuidanceLaw("faulty-hang", LOSParams, _hang_kernel, "LOS that blocks once below 1 m (test fault)"))
 register(GuidanceLaw("faulty-raise", LOSParams, _raise_kernel, "LOS that raises below 1 m (test fault)"))
 register(GuidanceLaw("faulty-nan", LOSParams, _nan_kernel, "LOS with a NaN pitch below 1 m (test fault)"))
 

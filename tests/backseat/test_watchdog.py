@@ -133,3 +133,43 @@ def test_stalled_loop_trips_from_the_monitor_while_the_write_is_blocked(tmp_path
     assert np.isfinite(c.loc[c["tick"] < T, "cmd_heading"].tail(5)).all()
     end = run.events_of("end")[-1]
     assert (end["status"], end["reason"]) == ("watchdog", "loop_stalled")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("action", ["stop", "surface"])
+def test_a_loop_hung_in_the_law_takes_the_safe_action_at_once_from_the_monitor(tmp_path, frontseat, action):
+    # The law blocks for 2 s of wall time (faulty-hang); both processes run free at 5x, so
+    # loop_timeout_s = 1 s is 0.2 s of wall time: the monitor thread must trip and send the safe action
+    # while the loop is still inside the law, and the frontseat must receive it then.
+    fs = frontseat("--time-scale", "5")
+    mission = write_mission(tmp_path / "m.toml", law="los", mode="oms", action=f'"{action}"', loop_timeout_s="1.0",
+                            nav_timeout_s="20.0", exit_after_s="3.0", clock_window_s="1000.0",
+                            startup_timeout_s="600.0", rate_alarm_s="600.0")
+    log = tmp_path / "bs"
+    res = run_backseat(fs.url, mission, log, "--time-scale", "5", "--guidance", "faulty-hang", prog=FAULTY,
+                       timeout=240)
+    assert res.returncode == 1, res.stdout + res.stderr
+    assert "watchdog (loop_stalled)" in res.stdout
+    run = load_run(log)
+    trip = run.events_of("watchdog")[0]
+    assert trip["reason"] == "loop_stalled" and trip["action"] == action
+    c = run.cycles
+    T = trip["tick"]
+    # cycle T (its row stamped when it started) hung in the law about 2 s of wall time before cycle
+    # T + 1 could start; the trip and the safe action came well before that
+    t_prev = float(c.loc[c["tick"] == T, "t_mono"].iloc[0])
+    t_next = float(c.loc[c["tick"] == T + 1, "t_mono"].iloc[0])
+    assert t_next - t_prev >= 1.5, (t_prev, t_next)
+    safe = run.events_of("safe_action")
+    assert safe and safe[0]["written"] and safe[0]["t_mono"] < t_next
+    raw = raw_lines(log)
+    first = [r for r in raw if r[2] == ">" and r[3].startswith(("$OMSTOP", "$OMS"))
+             and int(r[1]) >= T]
+    assert first
+    if action == "stop":
+        assert first[0][3].split("*")[0] == "$OMSTOP,0"
+        got = [e for e in fs.events() if e["event"] == "omstop"]
+        assert got and got[0]["t_mono"] < t_next, (got[:1], t_next)
+    else:
+        msg = parse(first[0][3].encode())
+        assert isinstance(msg, OMS) and msg.depth == 0.0 and msg.speed_kn == 0.0
