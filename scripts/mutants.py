@@ -35,6 +35,9 @@ ROOT = Path(__file__).resolve().parents[1]
 LAWS = "tests/guidance/test_paper_equations.py"
 CRAB = "tests/vehicles/test_crab.py"
 NUMBERS = "tests/scenarios/test_reproduction_numbers.py"
+# the per-run metrics are computed by a compiled pass (metrics/fast.py) that must equal the numpy
+# definitions in metrics/summary.py and signals.py exactly: a bug in either shows as a difference there
+FAST = "tests/metrics/test_fast.py"
 SWITCH = "tests/paths/test_switching.py"
 
 
@@ -110,16 +113,23 @@ MUTANTS = (
     Mutant("S7", "runner: vertical disturbance bounds exchanged for the mean", "src/auvguide/scenarios/runner.py",
            "vertical_high=c.vertical_high_m_s", "vertical_high=c.vertical_low_m_s", (NUMBERS,)),
     # --- metrics (checked by the pinned reproduction numbers)
+    # --- the compiled metrics pass that `auvguide run`, `reproduce`, `sweep` and `tune` actually use
+    Mutant("F1", "compiled metrics: RMSE without its square root", "src/auvguide/metrics/fast.py",
+           "out[i_rmse] = math.sqrt(_mean_sq(e, n))", "out[i_rmse] = _mean_sq(e, n)", (NUMBERS, FAST)),
+    Mutant("F2", "compiled metrics: the u >= 1 m/s crab filter dropped", "src/auvguide/metrics/fast.py",
+           "if crab_u <= 0.0 or us[i] >= crab_u:", "if crab_u <= 0.0 or us[i] >= 0.0:", (NUMBERS, FAST)),
+    Mutant("F3", "compiled metrics: span starts 10 s late", "src/auvguide/metrics/fast.py",
+           "if t[i] >= span_start:", "if t[i] >= span_start + 10.0:", (NUMBERS, FAST)),
     Mutant("M1", "metric span starts 10 s late", "src/auvguide/metrics/summary.py",
-           "mask &= t >= span.start", "mask &= t >= span.start + 10.0", (NUMBERS,)),
+           "mask &= t >= span.start", "mask &= t >= span.start + 10.0", (NUMBERS, FAST)),
     Mutant("M2", "RMSE computed as the mean absolute error", "src/auvguide/metrics/signals.py",
-           "return float(np.sqrt(np.mean(x * x)))", "return float(np.mean(np.abs(x)))", (NUMBERS,)),
+           "return float(np.sqrt(np.mean(x * x)))", "return float(np.mean(np.abs(x)))", (NUMBERS, FAST)),
     Mutant("M3", "missed waypoints: distance to the previous waypoint (off by one)", "src/auvguide/metrics/summary.py",
-           "reached = min(k[j], last)", "reached = min(k[j] - 1, last)", (NUMBERS,)),
+           "reached = min(k[j], last)", "reached = min(k[j] - 1, last)", (NUMBERS, FAST)),
     Mutant("M4", "crab RMSE over every sample (the u >= 1 m/s filter dropped)", "src/auvguide/metrics/summary.py",
-           'keep = get("u") >= crab_u if crab_u > 0.0 else', 'keep = get("u") >= 0.0 if crab_u > 0.0 else', (NUMBERS,)),
+           'keep = get("u") >= crab_u if crab_u > 0.0 else', 'keep = get("u") >= 0.0 if crab_u > 0.0 else', (NUMBERS, FAST)),
     Mutant("M5", "metric span ends 400 samples (40 s) before completion", "src/auvguide/metrics/summary.py",
-           "        stop = i_c  # the samples before", "        stop = i_c - 400  # the samples before", (NUMBERS,)),
+           "        stop = i_c  # the samples before", "        stop = i_c - 400  # the samples before", (NUMBERS, FAST)),
 )
 
 
