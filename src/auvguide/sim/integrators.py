@@ -32,7 +32,7 @@ import numpy as np
 
 from auvguide.core.errors import ConfigError
 from auvguide.core.jit import njit
-from auvguide.vehicles.remus100 import NX_EULER, NX_QUAT, remus100_xdot_kernel, validate_input, validate_state
+from auvguide.vehicles.remus100 import NX_EULER, NX_QUAT, remus100_xdot_kernel, remus100_xdot_ned_kernel, validate_input, validate_state
 
 #: Largest state length the kernels handle.
 NX_MAX = 13
@@ -65,16 +65,19 @@ def rk4_step_kernel(x, ui, Vc, betaVc, w_c, P, h, x_next, work):
     k3 = work[2 * n:3 * n]
     k4 = work[3 * n:4 * n]
     xs = work[4 * n:5 * n]
-    U = remus100_xdot_kernel(x, ui, Vc, betaVc, w_c, P, k1)
+    # the current is held over the step: its NED components once, not per stage
+    V_n = Vc * math.cos(betaVc)
+    V_e = Vc * math.sin(betaVc)
+    U = remus100_xdot_ned_kernel(x, ui, V_n, V_e, w_c, P, k1)
     for i in range(n):
         xs[i] = x[i] + h / 2 * k1[i]
-    remus100_xdot_kernel(xs, ui, Vc, betaVc, w_c, P, k2)
+    remus100_xdot_ned_kernel(xs, ui, V_n, V_e, w_c, P, k2)
     for i in range(n):
         xs[i] = x[i] + h / 2 * k2[i]
-    remus100_xdot_kernel(xs, ui, Vc, betaVc, w_c, P, k3)
+    remus100_xdot_ned_kernel(xs, ui, V_n, V_e, w_c, P, k3)
     for i in range(n):
         xs[i] = x[i] + h * k3[i]
-    remus100_xdot_kernel(xs, ui, Vc, betaVc, w_c, P, k4)
+    remus100_xdot_ned_kernel(xs, ui, V_n, V_e, w_c, P, k4)
     for i in range(n):
         x_next[i] = x[i] + h / 6 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i])
     return U

@@ -87,6 +87,65 @@ def cylinder_cd_kernel(Re):
     return y0 + (Re - x0) * (y1 - y0) / (x1 - x0)
 
 
+@njit
+def _power_sums(i0, i1, x0, dx):
+    """``(m, sum x_i, sum x_i^2, sum x_i^3)`` over ``x_i = x0 + i dx``, ``i = i0 .. i1 - 1``
+    (closed forms of the integer power sums)."""
+    m = i1 - i0
+    if m <= 0:
+        return 0.0, 0.0, 0.0, 0.0
+    a0 = float(i0)
+    a1 = float(i1)
+    t1 = 0.5 * (a1 * (a1 - 1.0) - a0 * (a0 - 1.0))
+    t2 = ((a1 - 1.0) * a1 * (2.0 * a1 - 1.0) - (a0 - 1.0) * a0 * (2.0 * a0 - 1.0)) / 6.0
+    t3 = 0.25 * ((a1 * (a1 - 1.0)) ** 2 - (a0 * (a0 - 1.0)) ** 2)
+    fm = float(m)
+    s1 = fm * x0 + dx * t1
+    s2 = fm * x0 * x0 + 2.0 * x0 * dx * t1 + dx * dx * t2
+    s3 = fm * x0 * x0 * x0 + 3.0 * x0 * x0 * dx * t1 + 3.0 * x0 * dx * dx * t2 + dx * dx * dx * t3
+    return fm, s1, s2, s3
+
+
+@njit
+def strip_sums_kernel(a, b, x0, dx, n):
+    """``(sum_i |f_i| f_i, sum_i x_i |f_i| f_i)`` for ``f_i = a + b x_i`` at the ``n`` strip points
+    ``x_i = x0 + i dx`` (the cross-flow integrals of MSS ``crossFlowDrag.m``), in O(1).
+
+    ``f`` is linear in ``x``, so it changes sign at most once along the hull; on each side
+    ``|f| f = +-f^2`` and the sums are polynomials in the power sums of ``x_i``. Equal to the strip
+    loop to round-off (a strip that round-off puts on the wrong side has ``f`` within round-off of 0)."""
+    if b == 0.0:
+        fm, s1, _, _ = _power_sums(0, n, x0, dx)
+        sa = abs(a) * a
+        return fm * sa, s1 * sa
+    # strips i < k lie on the side x < -a/b
+    c = (-a / b - x0) / dx
+    if c <= 0.0:
+        k = 0
+    elif c >= n:
+        k = n
+    else:
+        k = int(math.ceil(c))
+    sign_low = -1.0 if b > 0.0 else 1.0
+    q0 = 0.0
+    q1 = 0.0
+    for part in range(2):
+        if part == 0:
+            i0 = 0
+            i1 = k
+            sg = sign_low
+        else:
+            i0 = k
+            i1 = n
+            sg = -sign_low
+        fm, s1, s2, s3 = _power_sums(i0, i1, x0, dx)
+        if fm == 0.0:
+            continue
+        q0 += sg * (fm * a * a + 2.0 * a * b * s1 + b * b * s2)
+        q1 += sg * (a * a * s1 + 2.0 * a * b * s2 + b * b * s3)
+    return q0, q1
+
+
 def cylinder_cd2d(L: float, B: float, v_r: float, w_r: float, nu_w: float = 1e-6) -> float:
     """2-D cross-flow drag coefficient ``Cd(Re) * kappa(L/B)`` of MSS ``cylinderDrag(L, B, nu_r)``.
 

@@ -53,7 +53,7 @@ import numpy as np
 
 from auvguide.core.errors import ConfigError
 from auvguide.core.jit import njit
-from auvguide.vehicles.hydro import RE_CRITICAL, cylinder_cd_kernel, kappa_factor
+from auvguide.vehicles.hydro import RE_CRITICAL, cylinder_cd_kernel, kappa_factor, strip_sums_kernel
 
 # ----------------------------------------------------------------------------------------------
 # Kernel parameter layout (indices into P = Remus100Params().to_kernel())
@@ -424,6 +424,21 @@ def remus100_xdot_kernel(x, ui, Vc, betaVc, w_c, P, xdot):
     ``xdot``: output array, same length as ``x``. Never raises; a 12-state ``x`` with
     ``cos(theta) = 0`` gives inf/nan Euler rates (MSS errors there).
     """
+    return remus100_xdot_ned_kernel(x, ui, Vc * math.cos(betaVc), Vc * math.sin(betaVc), w_c, P, xdot)
+
+
+@njit
+def remus100_xdot_ned_kernel(x, ui, V_n, V_e, w_c, P, xdot):
+    """:func:`remus100_xdot_kernel` with the horizontal current as its NED components
+    ``V_n = Vc cos(betaVc)``, ``V_e = Vc sin(betaVc)`` (m/s): what an integrator that holds the
+    current over a step computes once per step instead of once per stage.
+
+    Evaluated with fewer transcendental calls than the formulas read (same quantities, equal to
+    round-off): ``cos(betaVc - psi) = cos(betaVc) cos(psi) + sin(betaVc) sin(psi)`` with the yaw's
+    sine and cosine that the kinematics need anyway (from the quaternion without an ``atan2``);
+    ``cos(alpha) = u_r / U_rv``, ``sin(alpha) = w_r / U_rv`` for ``alpha = atan2(w_r, u_r)``;
+    the cross-flow strip sums in closed form (:func:`~auvguide.vehicles.hydro.strip_sums_kernel`).
+    """
     nx = x.shape[0]
     u = x[0]
     v = x[1]
@@ -443,11 +458,22 @@ def remus100_xdot_kernel(x, ui, Vc, betaVc, w_c, P, xdot):
         e1 = x[10]
         e2 = x[11]
         e3 = x[12]
-        psi = math.atan2(2.0 * (eta * e3 + e1 * e2), 1.0 - 2.0 * (e2 * e2 + e3 * e3))
+        # psi = atan2(ny, nx): its cosine and sine straight from the two arguments
+        ny = 2.0 * (eta * e3 + e1 * e2)
+        nx_ = 1.0 - 2.0 * (e2 * e2 + e3 * e3)
+        nn = math.sqrt(nx_ * nx_ + ny * ny)
+        if nn > 0.0:
+            cps = nx_ / nn
+            sps = ny / nn
+        else:
+            cps = 1.0
+            sps = 0.0
     else:
         phi = x[9]
         theta = x[10]
         psi = x[11]
+        sps = math.sin(psi)
+        cps = math.cos(psi)
     sph = math.sin(phi)
     cph = math.cos(phi)
     sth = math.sin(theta)
@@ -461,8 +487,8 @@ def remus100_xdot_kernel(x, ui, Vc, betaVc, w_c, P, xdot):
     n_p = min(max(ui[2], -nmax), nmax) / 60.0
 
     # current in BODY (yaw rotation only) and its derivative for a constant NED current
-    u_c = Vc * math.cos(betaVc - psi)
-    v_c = Vc * math.sin(betaVc - psi)
+    u_c = V_n * cps + V_e * sps
+    v_c = V_e * cps - V_n * sps
     u_r = u - u_c
     v_r = v - v_c
     w_r = w - w_c
@@ -509,8 +535,12 @@ def remus100_xdot_kernel(x, ui, Vc, betaVc, w_c, P, xdot):
     qS = 0.5 * rho * (U_r * U_r) * P[P_S]
     F_drag = qS * CD
     F_lift = qS * CL
-    ca = math.cos(alpha)
-    sa = math.sin(alpha)
+    if U_rv > 0.0:
+        ca = u_r / U_rv
+        sa = w_r / U_rv
+    else:
+        ca = 1.0
+        sa = 0.0
     tau1 += ca * (-F_drag) - sa * (-F_lift)
     tau3 += sa * (-F_drag) + ca * (-F_lift)
 
@@ -524,24 +554,15 @@ def remus100_xdot_kernel(x, ui, Vc, betaVc, w_c, P, xdot):
     c_cf = 0.5 * P[P_RHO_CF] * P[P_T_CF] * (cylinder_cd_kernel(Re) * kappa)
     dx = P[P_CF_DX]
     x0 = P[P_CF_X0]
-    Yh = 0.0
-    Zh = 0.0
-    Mh = 0.0
-    Nh = 0.0
-    for i in range(int(P[P_CF_N])):
-        xL = x0 + i * dx
-        vh = v_r + xL * r
-        vv = w_r + xL * q
-        U_h = abs(vh) * vh
-        U_v = abs(vv) * vv
-        Yh -= c_cf * U_h * dx
-        Zh -= c_cf * U_v * dx
-        Mh -= c_cf * xL * U_v * dx
-        Nh -= c_cf * xL * U_h * dx
-    tau2 += Yh
-    tau3 += Zh
-    tau5 += Mh
-    tau6 += Nh
+    # strip sums of |v_h| v_h and |v_v| v_v, v_h = v_r + x r, v_v = w_r + x q (closed form)
+    n_cf = int(P[P_CF_N])
+    Yh, Nh = strip_sums_kernel(v_r, r, x0, dx, n_cf)
+    Zh, Mh = strip_sums_kernel(w_r, q, x0, dx, n_cf)
+    k_cf = c_cf * dx
+    tau2 -= k_cf * Yh
+    tau3 -= k_cf * Zh
+    tau5 -= k_cf * Mh
+    tau6 -= k_cf * Nh
 
     # Coriolis: C_RB(omega) nu_r (spheroid, moved to the CO) + C_A(nu_r) nu_r (m2c, zeroed entries)
     m = P[P_M]
@@ -634,8 +655,6 @@ def remus100_xdot_kernel(x, ui, Vc, betaVc, w_c, P, xdot):
         xdot[11] = 0.5 * (e3 * p + eta * q - e1 * r)
         xdot[12] = 0.5 * (-e2 * p + e1 * q + eta * r)
     else:
-        sps = math.sin(psi)
-        cps = math.cos(psi)
         xdot[6] = cps * cth * u + (-sps * cph + cps * sth * sph) * v + (sps * sph + cps * cph * sth) * w
         xdot[7] = sps * cth * u + (cps * cph + sph * sth * sps) * v + (-cps * sph + sth * sps * cph) * w
         xdot[8] = R31 * u + R32 * v + R33 * w
