@@ -266,6 +266,16 @@ class MSSDemoCurrent:
 
 
 @njit
+def _wrap_towards(b, two_pi):
+    """``(b + pi) % two_pi - pi`` (Python's float modulo), bit for bit, without the modulo when
+    ``b + pi`` already lies in ``[0, two_pi)`` (where the modulo returns its argument exactly)."""
+    t = b + math.pi
+    if t >= 0.0 and t < two_pi:
+        return t - math.pi
+    return t % two_pi - math.pi
+
+
+@njit
 def _paper_held_kernel(per, k_c, m_v, s_v, beta_after, s_b, z_v, z_b, u_w, vertical, zero_mean, mid, sign,
                        conv_from, Vc, beta, w):
     """:class:`PaperCurrent` with white noise held over ``per`` base steps: fills ``Vc`` and ``beta``
@@ -298,7 +308,7 @@ def _paper_held_kernel(per, k_c, m_v, s_v, beta_after, s_b, z_v, z_b, u_w, verti
                 b = beta[i0]
             if conv_from:
                 b = b + math.pi
-            bj = (b + math.pi) % two_pi - math.pi
+            bj = _wrap_towards(b, two_pi)
             for i in range(i0, i1):
                 Vc[i] = vc
                 beta[i] = bj
@@ -312,7 +322,7 @@ def _paper_held_kernel(per, k_c, m_v, s_v, beta_after, s_b, z_v, z_b, u_w, verti
                 b = beta[i]
                 if conv_from:
                     b = b + math.pi
-                beta[i] = (b + math.pi) % two_pi - math.pi
+                beta[i] = _wrap_towards(b, two_pi)
                 w[i] = wj
 
 

@@ -775,6 +775,15 @@ def prepare_loop(
 _WRITTEN_ARGS = (1, 11)
 
 
+@njit
+def _all_finite_kernel(a):
+    """True when every entry of the 1-D float64 ``a`` is finite (one pass, no temporary)."""
+    for v in a:
+        if not math.isfinite(v):
+            return False
+    return True
+
+
 def sample_current(plan: LoopPlan, rng: np.random.Generator | None = None) -> tuple[np.ndarray, ...]:
     """The current of one run of ``plan`` drawn with ``rng``: ``(Vc, betaVc, w_c)`` on the plan's
     ``n_ticks`` base steps, checked finite, C-contiguous float64 (what :func:`run_plan` passes to
@@ -784,7 +793,7 @@ def sample_current(plan: LoopPlan, rng: np.random.Generator | None = None) -> tu
     cur = []
     for name, a in zip(("current.Vc", "current.betaVc", "current.w_c"), series):
         a = np.ascontiguousarray(a, dtype=np.float64)
-        if a.shape != (n_ticks,) or not np.all(np.isfinite(a)):
+        if a.shape != (n_ticks,) or not _all_finite_kernel(a):
             raise ConfigError(name, f"must be {n_ticks} finite values, got shape {a.shape}")
         if not a.flags.writeable:
             a = a.copy()
