@@ -63,7 +63,7 @@ from auvguide.paths.switching import MssAcceptanceSphere, SwitchingPolicy, switc
 from auvguide.paths.waypoints import Waypoints, segment_kernel
 from auvguide.sim.integrators import METHODS, WORK_N, step_kernel
 from auvguide.sim.result import CH, CHANNELS, N_CH, SimulationResult
-from auvguide.vehicles.crab import crab_angles_kernel
+from auvguide.vehicles.crab import crab_angles_trig_kernel
 from auvguide.vehicles.remus100 import P_S_IN, Remus100Params
 
 # ----------------------------------------------------------------------------------------------
@@ -270,13 +270,16 @@ def closed_loop_kernel(law, lp, s0, wpts, swp, P, cfg, hp, pp, prp, op_psi, op_t
         if r_cnt == r_every:
             r_cnt = 0
         # the true crab angles are needed by the law (supplied) and the record only
-        if r_tick or (g_tick and crab_on):
-            alpha, beta, U_v, U_h = crab_angles_kernel(u, v, w, phi, theta)
-        if a_tick:
+        crab_tick = r_tick or (g_tick and crab_on)
+        if crab_tick or a_tick:
             cph = math.cos(phi)
             sph = math.sin(phi)
-            theta_dot = q * cph - r * sph
-            psi_dot = (q * sph + r * cph) / math.cos(theta)
+            cth = math.cos(theta)
+            if crab_tick:
+                alpha, beta, U_v, U_h = crab_angles_trig_kernel(u, v, w, sph, cph, math.sin(theta), cth)
+            if a_tick:
+                theta_dot = q * cph - r * sph
+                psi_dot = (q * sph + r * cph) / cth
 
         if mss_order and a_tick:
             # 2./3. autopilots on the references of the previous step

@@ -25,12 +25,18 @@ from auvguide.core.jit import njit
 @njit
 def crab_angles_kernel(u, v, w, phi, theta):
     """``(alpha, beta, U_v, U_h)``: crab angles (rad) and amplitude speeds (m/s), paper definitions."""
-    sph = math.sin(phi)
-    cph = math.cos(phi)
+    return crab_angles_trig_kernel(u, v, w, math.sin(phi), math.cos(phi), math.sin(theta), math.cos(theta))
+
+
+@njit
+def crab_angles_trig_kernel(u, v, w, sph, cph, sth, cth):
+    """:func:`crab_angles_kernel` from the sines and cosines of roll and pitch (a loop that has them
+    already). ``U_v cos(theta - alpha)`` is evaluated as ``cos(theta) u + sin(theta) (v sin(phi) +
+    w cos(phi))``, the same quantity (``U_v cos(alpha) = u``, ``U_v sin(alpha) = v sin(phi) + w cos(phi)``)."""
     num_a = v * sph + w * cph
     alpha = math.atan2(num_a, u)
     U_v = math.sqrt(u * u + num_a * num_a)
-    den_b = U_v * math.cos(theta - alpha)
+    den_b = cth * u + sth * num_a
     num_b = v * cph - w * sph
     beta = math.atan2(num_b, den_b)
     U_h = math.sqrt(den_b * den_b + num_b * num_b)

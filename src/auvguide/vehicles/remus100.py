@@ -415,6 +415,11 @@ def hmtrx(r) -> np.ndarray:
 # ----------------------------------------------------------------------------------------------
 # The kernel
 # ----------------------------------------------------------------------------------------------
+#: Below this norm (m/s, -) sines and cosines come from the angle, not from ratios of components whose
+#: squares would be subnormal.
+_RATIO_MIN = 1e-150
+
+
 @njit
 def remus100_xdot_kernel(x, ui, Vc, betaVc, w_c, P, xdot):
     """REMUS 100 state derivative (MSS ``remus100.m``); writes ``xdot``, returns ground speed U.
@@ -462,12 +467,13 @@ def remus100_xdot_ned_kernel(x, ui, V_n, V_e, w_c, P, xdot):
         ny = 2.0 * (eta * e3 + e1 * e2)
         nx_ = 1.0 - 2.0 * (e2 * e2 + e3 * e3)
         nn = math.sqrt(nx_ * nx_ + ny * ny)
-        if nn > 0.0:
+        if nn > _RATIO_MIN:
             cps = nx_ / nn
             sps = ny / nn
         else:
-            cps = 1.0
-            sps = 0.0
+            psi = math.atan2(ny, nx_)
+            cps = math.cos(psi)
+            sps = math.sin(psi)
     else:
         phi = x[9]
         theta = x[10]
@@ -535,12 +541,12 @@ def remus100_xdot_ned_kernel(x, ui, V_n, V_e, w_c, P, xdot):
     qS = 0.5 * rho * (U_r * U_r) * P[P_S]
     F_drag = qS * CD
     F_lift = qS * CL
-    if U_rv > 0.0:
+    if U_rv > _RATIO_MIN:
         ca = u_r / U_rv
         sa = w_r / U_rv
-    else:
-        ca = 1.0
-        sa = 0.0
+    else:  # squares near or below the subnormal range: the ratios would lose precision
+        ca = math.cos(alpha)
+        sa = math.sin(alpha)
     tau1 += ca * (-F_drag) - sa * (-F_lift)
     tau3 += sa * (-F_drag) + ca * (-F_lift)
 
