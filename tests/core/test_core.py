@@ -61,3 +61,23 @@ def test_segment_validation():
         Segment(start=[0, 0, 0], end=[0, 0, 0])
     with pytest.raises(ConfigError, match="finite"):
         Segment(start=[0, 0, math.inf], end=[1, 0, 0])
+
+
+def test_wrap_scalar_is_the_modulo_formula_bit_for_bit():
+    # the fast path (no modulo when a + pi is already in [0, 2 pi)) must not change a single bit
+    import math
+
+    from auvguide.core.angles import TWO_PI, wrap_scalar
+    from auvguide.core.jit import py_func
+
+    rng = np.random.default_rng(11)
+    edge = [0.0, -0.0, math.pi, -math.pi, TWO_PI, -TWO_PI, math.nextafter(-math.pi, 0.0),
+            math.nextafter(-math.pi, -9.0), math.nextafter(math.pi, 9.0), math.nextafter(math.pi, 0.0),
+            1e300, -1e300, 5e-324, 3 * math.pi, -3 * math.pi]
+    vals = [*edge, *rng.uniform(-20, 20, 3000), *(rng.normal(0, 1e-9, 300) + math.pi),
+            *(rng.normal(0, 1e-9, 300) - math.pi)]
+    for f in (wrap_scalar, py_func(wrap_scalar)):
+        for v in vals:
+            a, b = f(float(v)), (float(v) + math.pi) % TWO_PI - math.pi
+            assert a == b and math.copysign(1.0, a) == math.copysign(1.0, b), v
+        assert math.isnan(f(math.nan)) and math.isnan(f(math.inf))

@@ -18,8 +18,14 @@ TWO_PI = 2.0 * math.pi
 
 @njit
 def wrap_scalar(a: float) -> float:
-    """Wrap one angle (rad) to ``[-pi, pi)``. Python's float ``%`` has numpy ``mod`` semantics."""
-    return (a + math.pi) % TWO_PI - math.pi
+    """Wrap one angle (rad) to ``[-pi, pi)``. Python's float ``%`` has numpy ``mod`` semantics.
+
+    Bit for bit ``(a + pi) % TWO_PI - pi``; the modulo (a division's worth of work) is skipped when
+    ``a + pi`` already lies in ``[0, TWO_PI)``, where it returns its argument exactly."""
+    t = a + math.pi
+    if t >= 0.0 and t < TWO_PI:
+        return t - math.pi
+    return t % TWO_PI - math.pi
 
 
 def wrap(a):
