@@ -28,7 +28,8 @@ latency (s of simulated time every outgoing line is held), dropped lines, corrup
 checksum, truncation, a non-ASCII byte, an unknown id, an absurd value re-framed with a valid
 checksum), dead-reckoning drift (m/s while submerged, direction ``dr_dir_deg``) corrected by the
 first GPS fix at the surface, a GPS position jump (m, random direction, decaying over
-``gps_settle_s``) at each surfacing, a cut link (the client socket is closed and the port refuses
+``gps_settle_s``) at each surfacing (the directions come from their own generator of ``seed``: the
+k-th surfacing of a seed jumps the same way whatever the backseat commanded before), a cut link (the client socket is closed and the port refuses
 connections from ``cut_at`` for ``cut_for`` s of simulated time; on a pseudo-terminal: a dead line,
 nothing sent, input discarded), one impossible fix (``bad_fix_at``: the ``$OSI`` at that time
 is ``bad_fix_m`` ahead along the heading; ``zero_fix_at``: lat = lon = 0), a compass that falls silent (``compass_off_at``: no
@@ -224,6 +225,9 @@ class FrontseatSim:
         self.cmd = None
         self.cmd_expiry_step = -1
         self.rng = np.random.default_rng(cfg.faults.seed)
+        # the jump directions have their own stream: the k-th surfacing of a seed jumps the same way whatever
+        # the backseat did before (lines dropped, commands sent), so runs of one seed are paired comparisons
+        self._jump_rng = np.random.default_rng([cfg.faults.seed, 0x6A756D70])
         self.e_dr = np.zeros(2)
         self.jump = np.zeros(2)
         self.jump_age = 0.0
@@ -418,7 +422,7 @@ class FrontseatSim:
             old = self.e_dr.copy()
             self.e_dr[:] = 0.0
             if f.gps_jump > 0:
-                a = self.rng.uniform(0, 2 * math.pi)
+                a = self._jump_rng.uniform(0, 2 * math.pi)
                 self.jump = f.gps_jump * np.array([math.cos(a), math.sin(a)])
                 self.jump_age = 0.0
             self.event("gps_fix", dr_error=old.tolist(), jump=self.jump.tolist())

@@ -523,6 +523,7 @@ gamma_h = 0.002
 gamma_v = 0.002
 freeze_unreliable = true     # hold the estimates while the position is unreliable (docs/navigation.md)
 freeze_saturated = true      # no adaptation while a fin or the commanded pitch is at its limit
+hold_recover_s = 20.0        # after a hold, adapt with a gain ramped from 0 to 1 over this time (s)
 
 [guidance.afxtlos]
 Delta_h = 30.0
@@ -534,6 +535,7 @@ k2 = 1.0
 mu = 2.0
 freeze_unreliable = true     # hold the estimates while the position is unreliable (docs/navigation.md)
 freeze_saturated = true      # no adaptation while a fin or the commanded pitch is at its limit
+hold_recover_s = 20.0        # after a hold, adapt with a gain ramped from 0 to 1 over this time (s)
 
 [guidance.tvld-afxtlos]
 Delta_h_max = 50.0
@@ -549,6 +551,7 @@ k2 = 1.0
 mu = 2.0
 freeze_unreliable = true     # hold the estimates while the position is unreliable (docs/navigation.md)
 freeze_saturated = true      # no adaptation while a fin or the commanded pitch is at its limit
+hold_recover_s = 20.0        # after a hold, adapt with a gain ramped from 0 to 1 over this time (s)
 
 [guidance.fxtlos]            # crab angles measured from the DVL
 Delta_h = 30.0
@@ -566,6 +569,7 @@ Delta_h = 30.0
 Delta_v = 30.0
 freeze_unreliable = true     # hold the estimates while the position is unreliable (docs/navigation.md)
 freeze_saturated = true      # no adaptation while a fin or the commanded pitch is at its limit
+hold_recover_s = 20.0        # after a hold, adapt with a gain ramped from 0 to 1 over this time (s)
 
 [driver]
 rate_hz = 5.0                # the paper ran its guidance at 5 Hz

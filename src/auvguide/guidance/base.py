@@ -19,10 +19,13 @@ Contract of a guidance law (checked for every registered law by ``tests/guidance
 7. Fault tolerance (optional, off by default): ``step(..., nav_reliable=False)`` or
    ``saturated=(horizontal, vertical)`` *hold* the law's estimates and integrators exactly (the next
    state equals the current one in the held plane) when the law's params enable it
-   (``freeze_unreliable``, ``freeze_saturated``; see :func:`apply_hold`). The command of the call is
-   unchanged (it uses the pre-update state anyway); only the adaptation is stopped. The compiled
+   (``freeze_unreliable``, ``freeze_saturated``; see :func:`apply_hold`). ``adapt_gain=(g_h, g_v)``
+   (each in ``[0, 1]``) scales the update of each plane (``s + g (s_next - s)``); the
+   :class:`~auvguide.guidance.runner.GuidanceRunner` uses it for the recovery ramp after a hold
+   (``hold_recover_s``, :func:`recover_gain`). The command of the call is
+   unchanged (it uses the pre-update state anyway); only the adaptation is stopped or scaled. The compiled
    kernels do not see these inputs: the hold is applied after the kernel, so the closed-loop
-   simulator's compiled path (always "reliable", never held) is untouched.
+   simulator's compiled path (always "reliable", never held, gain 1) is untouched.
 8. ``law.kernel`` is the compiled step with the signature
 
        kernel(p, s, seg, pos, crab, dt, s_next, diag) -> (psi_d, theta_d)
@@ -112,12 +115,13 @@ class GuidanceLaw:
         return init() if callable(init) else GuidanceState()
 
     def step(self, params, state: GuidanceState, segment: Segment, p_ned, dt: float, crab=None,
-             nav_reliable: bool = True, saturated=(False, False)):
+             nav_reliable: bool = True, saturated=(False, False), adapt_gain=(1.0, 1.0)):
         """Pure step: ``(GuidanceCommand, Diagnostics, next_state)``. See the module contract.
 
         ``nav_reliable`` (False: the position is known to be unreliable) and ``saturated =
         (horizontal, vertical)`` (a fin or the commanded pitch at its limit in that plane) only act
-        when the params enable the hold (contract item 7)."""
+        when the params enable the hold; ``adapt_gain = (horizontal, vertical)`` in ``[0, 1]`` scales
+        the update of each plane's estimates (contract item 7; 1 = the law as it is)."""
         if not isinstance(params, self.params_type):
             raise ConfigError("params", f"{self.name} expects {self.params_type.__name__}, got {type(params).__name__}")
         if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
@@ -147,12 +151,13 @@ class GuidanceLaw:
             params.to_kernel(), state.to_kernel(), segment.to_kernel(), pos, crab_arr, float(dt), s_next, diag
         )
         nxt = GuidanceState._make(s_next.tolist())
-        if not nav_reliable or saturated[0] or saturated[1]:
-            nxt = apply_hold(params, state, nxt, nav_reliable, saturated)
+        gain = _check_gain(adapt_gain)
+        if not nav_reliable or saturated[0] or saturated[1] or gain != (1.0, 1.0):
+            nxt = apply_hold(params, state, nxt, nav_reliable, saturated, gain)
         return GuidanceCommand(float(psi_d), float(theta_d)), Diagnostics._make(diag.tolist()), nxt
 
 
-HOLD_FIELDS = ("freeze_unreliable", "freeze_saturated")
+HOLD_FIELDS = ("freeze_unreliable", "freeze_saturated", "hold_recover_s")
 """Params fields of the fault-tolerant hold (not part of any kernel layout)."""
 
 # state entries of each plane: horizontal beta_hat, y_int; vertical alpha_hat, z_int
@@ -160,8 +165,37 @@ _H_IDX = (1, 2)
 _V_IDX = (0, 3)
 
 
+def _check_gain(adapt_gain) -> tuple[float, float]:
+    try:
+        g = (float(adapt_gain[0]), float(adapt_gain[1]))
+    except (TypeError, ValueError, IndexError):
+        raise ConfigError("adapt_gain", f"must be (horizontal, vertical) in [0, 1], got {adapt_gain!r}") from None
+    if not all(0.0 <= v <= 1.0 for v in g):  # also rejects NaN
+        raise ConfigError("adapt_gain", f"must be (horizontal, vertical) in [0, 1], got {adapt_gain!r}")
+    return g
+
+
+def held_planes(params, nav_reliable: bool = True, saturated=(False, False)) -> tuple[bool, bool]:
+    """``(horizontal, vertical)``: which planes :func:`apply_hold` holds for these inputs."""
+    unrel = bool(getattr(params, "freeze_unreliable", False)) and not nav_reliable
+    sat = bool(getattr(params, "freeze_saturated", False))
+    return unrel or (sat and bool(saturated[0])), unrel or (sat and bool(saturated[1]))
+
+
+def recover_gain(params, since_hold_s: float) -> float:
+    """The recovery ramp after a hold: ``min(1, since_hold_s / params.hold_recover_s)``.
+
+    ``since_hold_s``: time (s) from the last held step of the plane to the end of this step (``k dt``
+    on the ``k``-th free step after the hold; ``inf``: never held). ``hold_recover_s = 0`` (the
+    default, the paper) or params without the field: 1, the law unchanged."""
+    rec = float(getattr(params, "hold_recover_s", 0.0))
+    if rec <= 0.0 or not since_hold_s < rec:
+        return 1.0
+    return max(0.0, since_hold_s / rec)
+
+
 def apply_hold(params, state: GuidanceState, next_state: GuidanceState, nav_reliable: bool = True,
-               saturated=(False, False)) -> GuidanceState:
+               saturated=(False, False), gain=(1.0, 1.0)) -> GuidanceState:
     """The fault-tolerant hold (contract item 7): ``next_state`` with the held entries of ``state``.
 
     * ``params.freeze_unreliable`` and not ``nav_reliable``: both planes held (the position feeds
@@ -171,26 +205,38 @@ def apply_hold(params, state: GuidanceState, next_state: GuidanceState, nav_reli
       ``beta_hat`` / integrator ``y_int`` held; ``saturated[1]`` (stern plane or commanded pitch at
       its limit): ``alpha_hat`` / ``z_int`` held. An integrator that keeps integrating while the
       actuator cannot follow winds up (classic anti-windup by conditional integration).
+    * ``gain = (g_h, g_v)``: a plane that is not held moves by ``g`` times the law's update,
+      ``state + g (next_state - state)`` (the recovery ramp, :func:`recover_gain`); ``g = 1`` leaves
+      ``next_state`` bit-identical.
 
-    Params without these fields (non-adaptive laws) are never held."""
-    unrel = bool(getattr(params, "freeze_unreliable", False)) and not nav_reliable
-    sat = bool(getattr(params, "freeze_saturated", False))
-    hold_h = unrel or (sat and bool(saturated[0]))
-    hold_v = unrel or (sat and bool(saturated[1]))
-    if not (hold_h or hold_v):
+    Params without these fields (non-adaptive laws) are never held or scaled."""
+    if not any(f in HOLD_FIELDS for f in getattr(params, "__dataclass_fields__", ())):
+        return next_state
+    hold_h, hold_v = held_planes(params, nav_reliable, saturated)
+    g_h, g_v = float(gain[0]), float(gain[1])
+    if not (hold_h or hold_v or g_h != 1.0 or g_v != 1.0):
         return next_state
     out = list(next_state)
-    for i in (_H_IDX if hold_h else ()) + (_V_IDX if hold_v else ()):
-        out[i] = state[i]
+    for idx, hold, g in ((_H_IDX, hold_h, g_h), (_V_IDX, hold_v, g_v)):
+        for i in idx:
+            if hold:
+                out[i] = state[i]
+            elif g != 1.0:
+                out[i] = state[i] + g * (next_state[i] - state[i])
     return GuidanceState._make(out)
 
 
 def check_hold_fields(params) -> None:
-    """Validate the hold options of a params object (bools; ConfigError naming the field)."""
+    """Validate the hold options of a params object (bools; ``hold_recover_s`` a finite number >= 0
+    in s; ConfigError naming the field)."""
     for name in HOLD_FIELDS:
         if hasattr(params, name):
             v = getattr(params, name)
-            if isinstance(v, (bool, np.bool_)) or (isinstance(v, int) and v in (0, 1)):
+            if name == "hold_recover_s":
+                if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and v >= 0.0):
+                    raise ConfigError(name, f"must be a finite number of seconds >= 0, got {v!r}")
+                object.__setattr__(params, name, float(v))
+            elif isinstance(v, (bool, np.bool_)) or (isinstance(v, int) and v in (0, 1)):
                 object.__setattr__(params, name, bool(v))
             else:
                 raise ConfigError(name, f"must be a bool, got {v!r}")

@@ -289,6 +289,9 @@ class AFxTLOSParams:
             while the position is flagged unreliable (``step(..., nav_reliable=False)``).
         freeze_saturated: fault tolerance (default False): no adaptation in a plane whose actuator or
             commanded pitch is at its limit (``step(..., saturated=(horizontal, vertical))``).
+        hold_recover_s: fault tolerance (default 0 = off): after a hold ends in a plane, that plane's
+            update is scaled by ``min(1, t / hold_recover_s)``, ``t`` the time since the last held step
+            (the recovery ramp of :class:`~auvguide.guidance.runner.GuidanceRunner`).
     """
 
     Delta_h: float = 20.0
@@ -305,6 +308,7 @@ class AFxTLOSParams:
     beta_hat0: float = 0.0
     freeze_unreliable: bool = False
     freeze_saturated: bool = False
+    hold_recover_s: float = 0.0
 
     def __post_init__(self):
         _positive(self, "Delta_h", "Delta_v", "k1", "k2")
@@ -339,7 +343,7 @@ class TVLDAFxTLOSParams:
         k_Delta_y: ``k_{Delta_y}`` (1/m^2), decay rate in ``exp(-k_Delta_y Y_e^2)``. Default 1.
         k_Delta_z: ``k_{Delta_z}`` (1/m^2), decay rate in ``exp(-k_Delta_z Z_e^2)``. Default 1.
         k1, k2, mu, gamma_h, gamma_v, M_alpha, M_beta, epsilon, alpha_hat0, beta_hat0,
-            freeze_unreliable, freeze_saturated: as
+            freeze_unreliable, freeze_saturated, hold_recover_s: as
             :class:`AFxTLOSParams` (same defaults).
     """
 
@@ -361,6 +365,7 @@ class TVLDAFxTLOSParams:
     beta_hat0: float = 0.0
     freeze_unreliable: bool = False
     freeze_saturated: bool = False
+    hold_recover_s: float = 0.0
 
     def __post_init__(self):
         _positive(self, "Delta_h_max", "Delta_h_min", "Delta_v_max", "Delta_v_min", "k1", "k2")

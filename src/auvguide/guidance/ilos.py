@@ -57,6 +57,10 @@ class ILOSParams:
     freeze_saturated: bool = False
     """Fault tolerance (off = the paper): no integration in a plane whose actuator or commanded pitch is
     at its limit (``step(..., saturated=(horizontal, vertical))``)."""
+    hold_recover_s: float = 0.0
+    """Fault tolerance (0 = off, the paper): after a hold ends in a plane, scale that plane's update by
+    ``min(1, t / hold_recover_s)`` (``t``: s since the last held step; the recovery ramp of
+    :class:`~auvguide.guidance.runner.GuidanceRunner`, :func:`auvguide.guidance.base.recover_gain`)."""
 
     def __post_init__(self):
         for name in ("Delta_h", "Delta_v", "kappa_h", "kappa_v"):

@@ -18,12 +18,14 @@ command (0-based start waypoint; ``N-1`` = extension, ``completed``).
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
 
 from auvguide.core.errors import ConfigError
-from auvguide.guidance.base import Diagnostics, GuidanceCommand, GuidanceLaw, GuidanceState, get_law
+from auvguide.guidance.base import (Diagnostics, GuidanceCommand, GuidanceLaw, GuidanceState, get_law, held_planes,
+                                    recover_gain)
 from auvguide.paths.segment import Segment
 from auvguide.paths.switching import AcceptanceSphere, SwitchingPolicy, SwitchState, WaypointSwitcher
 from auvguide.paths.waypoints import Waypoints
@@ -94,6 +96,7 @@ class GuidanceRunner:
         """Back to the first segment and the initial (or given) law state."""
         self._state = self._initial_state if state is None else state
         self._switch_state = self.switcher.initial_state()
+        self._since_hold = (math.inf, math.inf)  # s from each plane's last held step (the recovery ramp)
 
     def update(self, p_ned, dt: float, crab=None, nav_reliable: bool = True, saturated=(False, False)) -> RunnerOutput:
         """One guidance sample at NED position ``p_ned`` (m) with step ``dt`` (s).
@@ -101,12 +104,20 @@ class GuidanceRunner:
         ``crab = (alpha, beta)`` (rad, body-relative crab angles) for laws that need them.
         ``nav_reliable``/``saturated = (horizontal, vertical)``: the fault-tolerant hold inputs
         (:func:`auvguide.guidance.base.apply_hold`; they act only if the params enable the hold).
+        With ``params.hold_recover_s > 0`` the runner also keeps, per plane, the time since its last
+        held step, and the ``k``-th step after a hold adapts with gain ``min(1, k dt / hold_recover_s)``
+        (:func:`auvguide.guidance.base.recover_gain`).
         Returns ``(command, diagnostics, k_active, completed)``.
         """
         seg, k, completed, sw_next = self.switcher.update(self._switch_state, p_ned)
+        held = held_planes(self.params, nav_reliable, saturated)
+        gain = (1.0, 1.0)
+        if getattr(self.params, "hold_recover_s", 0.0) > 0.0:
+            gain = tuple(1.0 if h else recover_gain(self.params, s + dt) for h, s in zip(held, self._since_hold))
         command, diag, next_state = self.law.step(self.params, self._state, seg, p_ned, dt, crab=crab,
-                                                  nav_reliable=nav_reliable, saturated=saturated)
+                                                  nav_reliable=nav_reliable, saturated=saturated, adapt_gain=gain)
         # commit only after both succeeded, so a bad input leaves the runner unchanged
         self._switch_state = sw_next
         self._state = next_state
+        self._since_hold = tuple(0.0 if h else s + dt for h, s in zip(held, self._since_hold))
         return RunnerOutput(command, diag, k, completed)

@@ -170,7 +170,8 @@ def _mission_text(nav_filter: bool = False, closing_leg: bool = False) -> str:
     text = example_config().replace("fsync = true", "fsync = false")
     if not nav_filter:
         text = (text.replace("filter = true ", "filter = false").replace("freeze_unreliable = true ", "freeze_unreliable = false")
-                .replace("freeze_saturated = true ", "freeze_saturated = false"))
+                .replace("freeze_saturated = true ", "freeze_saturated = false")
+                .replace("hold_recover_s = 20.0 ", "hold_recover_s = 0.0  "))
     if closing_leg:
         doc = tomllib.loads(text)
         w0 = doc["mission"]["waypoints"][0]
@@ -179,6 +180,9 @@ def _mission_text(nav_filter: bool = False, closing_leg: bool = False) -> str:
         text = text[:j] + f"\n  {{ lat_deg = {w0['lat_deg']:.7f}, lon_deg = {w0['lon_deg']:.7f}, depth_m = 0.0 }}," + text[j:]
     doc = tomllib.loads(text)
     assert doc["navigation"]["filter"] is nav_filter
+    for law in ("alos", "ilos", "afxtlos", "tvld-afxtlos"):
+        g = doc["guidance"][law]
+        assert g["freeze_unreliable"] is g["freeze_saturated"] is nav_filter and (g["hold_recover_s"] > 0) is nav_filter
     return text
 
 
