@@ -389,6 +389,19 @@ def nav_metrics(run_dir: Path) -> dict:
         steps = after["y_e"].diff().abs()[same_leg]
         out["peak_nav_y_e_step_m"] = float(steps.max()) if len(steps) else math.nan
         out["after_jump_s"] = float(after["t"].iloc[-1] - t0) if len(after) else 0.0
+        # where the excursion is made (docs/field.md, "Where the excursion comes from"): when the peak is,
+        # when the guidance turned onto the next leg, how much of the window the rudder was at its limit,
+        # and when the position was last flagged unreliable
+        dev = (after["beta_hat"] - b0).abs().reset_index(drop=True)
+        out["t_peak_excursion_s"] = float(after["t"].iloc[int(dev.idxmax())] - t0) if len(after) else math.nan
+        k_next = after[after["k_active"] > after["k_active"].iloc[0]] if len(after) else after
+        out["t_next_leg_s"] = float(k_next["t"].iloc[0] - t0) if len(k_next) else math.nan
+        cyc = run.cycles.set_index("t")
+        if "sat_h" in cyc and len(win):
+            out["rudder_limit_fraction_after_jump"] = float((cyc["sat_h"].reindex(win["t"]) == 1).mean())
+        if "nav_reliable" in cyc and len(after):
+            unrel = after["t"][(cyc["nav_reliable"].reindex(after["t"]) == 0).to_numpy()]
+            out["t_hold_end_s"] = float(unrel.iloc[-1] - t0) if len(unrel) else math.nan
     else:
         for k in ("beta_hat_excursion_deg", "error_after_jump_m", "nav_error_after_jump_m", "peak_nav_y_e_step_m"):
             out[k] = math.nan
@@ -402,7 +415,8 @@ def nav_metrics(run_dir: Path) -> dict:
 
 NAV_KEYS = ("beta_hat_excursion_deg", "error_after_jump_m", "mean_cross_track_m")
 NAV_DETAIL_KEYS = NAV_KEYS + ("nav_error_after_jump_m", "nav_mean_cross_track_m", "peak_nav_y_e_step_m",
-                              "dr_error_at_fix_m", "jump_m", "after_jump_s", "unreliable_fraction", "gps_rejected")
+                              "dr_error_at_fix_m", "jump_m", "after_jump_s", "unreliable_fraction", "gps_rejected",
+                              "t_peak_excursion_s", "t_next_leg_s", "rudder_limit_fraction_after_jump", "t_hold_end_s")
 
 #: Sensor models of the comparison (frontseat-sim ``--sensors``).
 NAV_SENSORS = "typical"
@@ -461,7 +475,8 @@ def _nav_md(doc: dict) -> list[str]:
          (f"Means over {doc['nav_filter_runs']} seeds; off = the frontseat's position as sent, estimates always "
           "adapting (the paper); on = the backseat's navigation filter (DVL/compass dead reckoning + GPS, chi-square "
           "gate, corrections spread over 20 s) and the hold (freeze while the position is unreliable or an actuator "
-          "is at its limit). Errors of the simulator's true position against the leg followed."), "",
+          "is at its limit, then a 20 s ramp of the adaptation gain). Errors of the simulator's true position against "
+          "the leg followed."), "",
          "| law | peak beta_hat excursion after the jump (deg) off / on | true error in the 30 s after (m) off / on "
          "| mission mean true cross-track (m) off / on | excursion ratio on/off | completed off / on |",
          "|---|---|---|---|---|---|"]
