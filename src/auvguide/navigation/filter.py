@@ -34,6 +34,11 @@ noise at the surface, are blended without a flag), for ``reject_hold_s`` after a
 the filter's 1-sigma horizontal uncertainty exceeds ``max_sigma_m`` (no fix for long). The adaptive
 guidance laws hold their estimates while it is unreliable (``freeze_unreliable``, guidance docs).
 
+**One implementation.** The math lives in small compiled kernels (:mod:`auvguide.navigation.kernels`)
+on one flat state vector; :class:`NavFilter` is a thin owner of that vector, and the closed-loop
+simulator runs the same kernels inside its compiled loop, so the backseat, the ROS nodes, the
+simulated frontseat and the simulator share one filter.
+
 Why a small implementation and not ``filterpy``: the filter is four states and linear; the code is
 shorter than the glue around a library object, it has no dependency, and the delayed-fix and
 blending logic (the parts that matter here) would be written by hand either way.
@@ -42,13 +47,13 @@ blending logic (the parts that matter here) would be written by hand either way.
 from __future__ import annotations
 
 import math
-from collections import deque
 from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
 
 from auvguide.core.errors import ConfigError, require_positive
+from auvguide.navigation import kernels as K
 
 
 COAST_STD = 0.5
@@ -102,6 +107,12 @@ class NavFilterParams:
         if self.delay_s > self.history_s:
             raise ConfigError("delay_s", f"must be <= history_s = {self.history_s}, got {self.delay_s}")
 
+    def to_kernel(self) -> np.ndarray:
+        """The kernels' params vector (layout ``auvguide.navigation.kernels.P_*``; ``COAST_STD`` last)."""
+        return np.array([self.pos_walk, self.bias_walk, self.sigma_c0, self.sigma_p0, self.sigma_gps,
+                         self.gate_chi2, self.blend_s, self.blend_hold_m, self.reject_hold_s, self.max_sigma_m,
+                         self.delay_s, self.history_s, COAST_STD], dtype=np.float64)
+
 
 class FixResult(NamedTuple):
     """What :meth:`NavFilter.fix` did: ``accepted``, the NIS, the innovation (m, NED) and the
@@ -125,24 +136,74 @@ class NavQuality(NamedTuple):
 
 
 class NavFilter:
-    """The filter (module docstring). Explicit state: ``x`` (4), ``P`` (4 x 4), the corrections being
-    blended in (and their offset ``o``, 2), time ``t`` (s). Not thread-safe (one owner, the navigation loop)."""
+    """The filter (module docstring). Explicit state: one float64 vector (``x`` (4), ``P`` (4 x 4),
+    the corrections being blended in and their offset ``o`` (2), time ``t`` (s), the delayed-fix
+    history; layout in :mod:`auvguide.navigation.kernels`), stepped by the compiled kernels the
+    closed-loop simulator also runs. The ramp and history arrays have a fixed capacity; the vector
+    is regrown (copied) before a step that could fill one, so nothing is ever dropped.
+    Not thread-safe (one owner, the navigation loop)."""
 
     def __init__(self, params: NavFilterParams | None = None, p0=(0.0, 0.0), t0: float = 0.0):
         self.params = params if params is not None else NavFilterParams()
-        p = self.params
-        self.x = np.array([float(p0[0]), float(p0[1]), 0.0, 0.0])
-        self.P = np.diag([p.sigma_p0 ** 2, p.sigma_p0 ** 2, p.sigma_c0 ** 2, p.sigma_c0 ** 2])
-        self.o = np.zeros(2)
-        self._ramps: list[tuple[float, float, float]] = []  # (dp_n, dp_e, t applied) being ramped out
-        self.t = float(t0)
-        self.t_last_reject = -math.inf
-        self.t_last_fix = -math.inf
-        self.n_accepted = 0
-        self.n_rejected = 0
-        self._v_last = np.zeros(2)
-        self._hist: deque[tuple[float, float, float]] = deque()
-        self._push()
+        self._pv = self.params.to_kernel()
+        self._st = K.new_state(self._pv, float(p0[0]), float(p0[1]), float(t0), 16, 64)
+        self._out = np.zeros(K.FIX_N)
+
+    # -- state views (the vector is the state; these are views into it) -------------------------
+    @property
+    def state(self) -> np.ndarray:
+        """The state vector (layout ``auvguide.navigation.kernels.S_*``)."""
+        return self._st
+
+    @property
+    def x(self) -> np.ndarray:
+        """``[n, e, c_n, c_e]`` (m, m/s): a view into the state."""
+        return self._st[K.S_X:K.S_X + 4]
+
+    @property
+    def P(self) -> np.ndarray:
+        """Covariance (4 x 4): a view into the state."""
+        return self._st[K.S_P:K.S_P + 16].reshape(4, 4)
+
+    @P.setter
+    def P(self, value) -> None:
+        self._st[K.S_P:K.S_P + 16] = np.asarray(value, dtype=float).reshape(16)
+
+    @property
+    def o(self) -> np.ndarray:
+        """Offset being blended out of the output (m, NED): a view into the state."""
+        return self._st[K.S_O:K.S_O + 2]
+
+    @property
+    def t(self) -> float:
+        return float(self._st[K.S_T])
+
+    @t.setter
+    def t(self, value: float) -> None:
+        self._st[K.S_T] = float(value)
+
+    @property
+    def t_last_reject(self) -> float:
+        return float(self._st[K.S_T_REJECT])
+
+    @property
+    def t_last_fix(self) -> float:
+        return float(self._st[K.S_T_FIX])
+
+    @property
+    def n_accepted(self) -> int:
+        return int(self._st[K.S_N_ACC])
+
+    @property
+    def n_rejected(self) -> int:
+        return int(self._st[K.S_N_REJ])
+
+    @property
+    def ramps(self) -> list[tuple[float, float, float]]:
+        """The corrections being ramped out: ``(dp_n, dp_e, t applied)``, oldest first."""
+        st = self._st
+        return [(float(st[K.S_HDR + 3 * j]), float(st[K.S_HDR + 3 * j + 1]), float(st[K.S_HDR + 3 * j + 2]))
+                for j in range(int(st[K.S_NR]))]
 
     # -- prediction ------------------------------------------------------------------------------
     def predict(self, dt: float, v_ned) -> None:
@@ -151,134 +212,65 @@ class NavFilter:
         uncertainty grows by an extra ``coast_std`` (0.5 m/s) velocity error."""
         if not (dt > 0 and math.isfinite(dt)):
             raise ConfigError("dt", f"must be finite and > 0, got {dt!r}")
-        p = self.params
-        if v_ned is None or not (math.isfinite(v_ned[0]) and math.isfinite(v_ned[1])):
-            v = self._v_last
-            q_extra = COAST_STD ** 2
+        if v_ned is None:
+            vn = ve = math.nan
         else:
-            v = np.array([float(v_ned[0]), float(v_ned[1])])
-            self._v_last = v
-            q_extra = 0.0
-        x = self.x
-        x[0:2] += dt * (v + x[2:4])
-        F = np.eye(4)
-        F[0, 2] = F[1, 3] = dt
-        q_p = p.pos_walk ** 2 * dt + q_extra * dt * dt
-        Q = np.diag([q_p, q_p, p.bias_walk ** 2 * dt, p.bias_walk ** 2 * dt])
-        self.P = F @ self.P @ F.T + Q
-        self.t += dt
-        self._update_offset()
-        self._push()
-
-    def _update_offset(self) -> None:
-        """``o = -sum_i dp_i max(0, 1 - (t - t_i) / blend_s)``: each correction ramps out on its own."""
-        b = self.params.blend_s
-        self._ramps = [r for r in self._ramps if self.t - r[2] < b - 1e-12]
-        o = np.zeros(2)
-        for dn, de, ti in self._ramps:
-            w = 1.0 - (self.t - ti) / b
-            o[0] -= dn * w
-            o[1] -= de * w
-        self.o = o
-
-    def _push(self) -> None:
-        self._hist.append((self.t, self.x[0], self.x[1]))
-        while self._hist and self._hist[0][0] < self.t - self.params.history_s - 1e-9:
-            self._hist.popleft()
+            vn, ve = float(v_ned[0]), float(v_ned[1])
+        st = self._st
+        if st[K.S_HN] >= st[K.S_HCAP]:
+            self._st = st = K.regrow(st, int(st[K.S_RCAP]), 2 * int(st[K.S_HCAP]))
+        K.nav_predict_kernel(st, self._pv, float(dt), vn, ve)
 
     def _position_at(self, t: float) -> np.ndarray:
         """Filter position estimate at time ``t`` (linear interpolation in the history)."""
-        h = self._hist
-        if t >= h[-1][0]:
-            return np.array(h[-1][1:])
-        if t <= h[0][0]:
-            return np.array(h[0][1:])
-        for (t0, n0, e0), (t1, n1, e1) in zip(h, list(h)[1:]):
-            if t0 <= t <= t1:
-                w = 0.0 if t1 == t0 else (t - t0) / (t1 - t0)
-                return np.array([n0 + w * (n1 - n0), e0 + w * (e1 - e0)])
-        return np.array(h[-1][1:])
+        return np.array(K.nav_position_at_kernel(self._st, float(t)))
 
     # -- correction ------------------------------------------------------------------------------
     def fix(self, z, sigma: float | None = None) -> FixResult:
         """A GPS fix ``z = (n, e)`` (m, NED) that is ``params.delay_s`` old, 1-sigma ``sigma`` (m,
         default ``params.sigma_gps``). Gated by the NIS; accepted fixes are blended in."""
         p = self.params
-        zf = np.array([float(z[0]), float(z[1])])
-        if not np.all(np.isfinite(zf)):
+        zn, ze = float(z[0]), float(z[1])
+        if not (math.isfinite(zn) and math.isfinite(ze)):
             raise ConfigError("fix", f"must be a finite (n, e) in m, got {z!r}")
         s = p.sigma_gps if sigma is None else require_positive("sigma", sigma)
-        ref = self._position_at(self.t - p.delay_s) if p.delay_s > 0 else self.x[0:2]
-        y = zf - ref
-        S = self.P[0:2, 0:2] + s * s * np.eye(2)
-        Sinv = np.linalg.inv(S)
-        nis = float(y @ Sinv @ y)
-        if not (nis <= p.gate_chi2):
-            self.t_last_reject = self.t
-            self.n_rejected += 1
-            return FixResult(False, nis, (float(y[0]), float(y[1])), (0.0, 0.0))
-        K = self.P[:, 0:2] @ Sinv  # 4 x 2
-        dx = K @ y
-        self.x += dx
-        IKH = np.eye(4)
-        IKH[:, 0:2] -= K
-        self.P = IKH @ self.P @ IKH.T + (s * s) * (K @ K.T)
-        self.P = 0.5 * (self.P + self.P.T)
-        # keep the output where it was; ramp this correction out over blend_s
-        self._ramps.append((float(dx[0]), float(dx[1]), self.t))
-        self._update_offset()
-        self.t_last_fix = self.t
-        self.n_accepted += 1
-        # the history moves with the state (a later delayed fix compares with the corrected track)
-        self._hist = deque((t, n + dx[0], e + dx[1]) for t, n, e in self._hist)
-        return FixResult(True, nis, (float(y[0]), float(y[1])), (float(dx[0]), float(dx[1])))
+        st = self._st
+        if st[K.S_NR] >= st[K.S_RCAP]:
+            self._st = st = K.regrow(st, 2 * int(st[K.S_RCAP]), int(st[K.S_HCAP]))
+        out = self._out
+        acc = bool(K.nav_fix_kernel(st, self._pv, zn, ze, float(s), out))
+        return FixResult(acc, float(out[K.F_NIS]), (float(out[K.F_INNOV]), float(out[K.F_INNOV + 1])),
+                         (float(out[K.F_CORR]), float(out[K.F_CORR + 1])))
 
     def reset(self, p, t: float | None = None) -> None:
         """Put the position at ``p`` (e.g. the first fix), covariance back to its initial value."""
-        pr = self.params
-        self.x[0:2] = (float(p[0]), float(p[1]))
-        self.P[0:2, :] = 0.0
-        self.P[:, 0:2] = 0.0
-        self.P[0, 0] = self.P[1, 1] = pr.sigma_p0 ** 2
-        self.o = np.zeros(2)
-        self._ramps = []
-        if t is not None:
-            self.t = float(t)
-        self._hist.clear()
-        self._push()
+        K.nav_reset_kernel(self._st, self._pv, float(p[0]), float(p[1]), math.nan if t is None else float(t))
 
     # -- outputs ---------------------------------------------------------------------------------
     @property
     def position(self) -> tuple[float, float]:
         """The filter's best estimate (m, NED): the state, corrections applied at once."""
-        return float(self.x[0]), float(self.x[1])
+        return float(self._st[K.S_X]), float(self._st[K.S_X + 1])
 
     @property
     def output(self) -> tuple[float, float]:
         """The position handed to the guidance (m, NED): the estimate plus the offset being blended out."""
-        return float(self.x[0] + self.o[0]), float(self.x[1] + self.o[1])
+        st = self._st
+        return float(st[K.S_X] + st[K.S_O]), float(st[K.S_X + 1] + st[K.S_O + 1])
 
     @property
     def correction(self) -> tuple[float, float]:
         """Velocity correction estimate ``c`` (m/s, NED)."""
-        return float(self.x[2]), float(self.x[3])
+        return float(self._st[K.S_X + 2]), float(self._st[K.S_X + 3])
 
     @property
     def sigma_m(self) -> float:
         """1-sigma horizontal position uncertainty (m): sqrt of the trace of the position block."""
-        return math.sqrt(max(0.0, self.P[0, 0] + self.P[1, 1]))
+        return float(K.nav_sigma_kernel(self._st))
 
     def quality(self) -> NavQuality:
-        p = self.params
-        off = float(math.hypot(self.o[0], self.o[1]))
-        sig = self.sigma_m
-        if any(math.hypot(dn, de) > p.blend_hold_m for dn, de, _ in self._ramps):
-            return NavQuality(False, "blending", sig, off)
-        if self.t - self.t_last_reject < p.reject_hold_s:
-            return NavQuality(False, "rejected_fix", sig, off)
-        if sig > p.max_sigma_m:
-            return NavQuality(False, "uncertain", sig, off)
-        return NavQuality(True, "ok", sig, off)
+        code, sig, off = K.nav_quality_kernel(self._st, self._pv)
+        return NavQuality(int(code) == K.Q_OK, K.QUALITY_REASONS[int(code)], float(sig), float(off))
 
 
 def body_to_ned_horizontal(u: float, v: float, w: float, phi: float, theta: float, psi: float) -> tuple[float, float]:
