@@ -178,3 +178,46 @@ class SensorSuite:
     def gps_noise(self) -> np.ndarray:
         s = self.spec.gps.sigma_m
         return self.rng.normal(0.0, s, 2) if s > 0 else np.zeros(2)
+
+    # -- pre-drawn noise for the closed-loop simulator ------------------------------------------
+    def draw_ticks(self, n: int, dt: float) -> np.ndarray:
+        """Noise for ``n`` sensor samples ``dt`` (s) apart, drawn now from this suite's generator (after
+        its per-run constants), as the ``(n, NOISE_N)`` block the closed-loop simulator reads (layout
+        ``NZ_*``): DVL noise (3, m/s), attitude noise phi, theta, psi (3, rad), depth noise (m), GPS
+        noise n, e (2, m), and 1.0 where a random bottom-lock loss is under way (the process of
+        :meth:`dvl`: a loss starts with probability ``loss_rate_per_s dt`` per sample, lasts ``loss_s``)."""
+        n = int(n)
+        sp = self.spec
+        out = np.zeros((n, NOISE_N))
+        if n == 0:
+            return out
+        z = self.rng.standard_normal((n, 9))
+        out[:, NZ_DVL:NZ_DVL + 3] = sp.dvl.noise_std * z[:, 0:3]
+        out[:, NZ_ATT:NZ_ATT + 2] = sp.heading.attitude_noise_std * z[:, 3:5]
+        out[:, NZ_ATT + 2] = sp.heading.noise_std * z[:, 5]
+        out[:, NZ_DEPTH] = sp.depth.noise_std * z[:, 6]
+        out[:, NZ_GPS:NZ_GPS + 2] = sp.gps.sigma_m * z[:, 7:9]
+        d = sp.dvl
+        if d.loss_rate_per_s > 0:
+            u = self.rng.random(n)
+            p = d.loss_rate_per_s * dt
+            left = self.loss_left
+            lost = out[:, NZ_LOST]
+            for k in range(n):
+                if left > 0:
+                    left -= dt
+                elif u[k] < p:
+                    left = d.loss_s
+                if left > 0:
+                    lost[k] = 1.0
+            self.loss_left = left
+        return out
+
+
+# layout of SensorSuite.draw_ticks (the simulator's pre-drawn noise block)
+NZ_DVL = 0
+NZ_ATT = 3
+NZ_DEPTH = 6
+NZ_GPS = 7
+NZ_LOST = 9
+NOISE_N = 10

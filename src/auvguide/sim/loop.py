@@ -57,7 +57,11 @@ from auvguide.control.propeller import propeller_kernel
 from auvguide.core.angles import wrap_scalar
 from auvguide.core.errors import ConfigError
 from auvguide.core.jit import HAVE_NUMBA, njit
-from auvguide.guidance.base import DIAG_N, GuidanceLaw, get_law
+from auvguide.guidance.base import _H_IDX, _V_IDX, DIAG_N, GuidanceLaw, get_law
+from auvguide.guidance.los import THETA_D_MAX
+from auvguide.navigation import simnav as _nav
+from auvguide.navigation.simnav import (NV_DR_LIM, NV_DS_LIM, NV_HOLD_SAT, NV_HOLD_UNREL, NV_ON, NV_THETA_LIM,
+                                        NavSimConfig, nav_record_kernel, nav_tick_kernel)
 from auvguide.paths.segment import SEG_N
 from auvguide.paths.switching import MssAcceptanceSphere, SwitchingPolicy, switch_kernel
 from auvguide.paths.waypoints import Waypoints, segment_kernel
@@ -126,6 +130,9 @@ for _first, _group in (("u", "u v w p q r"), ("x", "x y z"), ("phi", "phi theta 
     if tuple(CHANNELS[CH[_first]:CH[_first] + len(_group.split())]) != tuple(_group.split()):  # pragma: no cover
         raise ImportError(f"sim.result.CHANNELS changed: the loop expects {_group!r} from {_first!r}")
 
+_H0, _H1 = _H_IDX  # state entries the hold keeps per plane (guidance.base.apply_hold)
+_V0, _V1 = _V_IDX
+
 DIVERGE_REASONS = {0: "", 1: "non-finite state", 2: "speed limit", 3: "pitch limit", 4: "track-error limit"}
 
 
@@ -164,10 +171,16 @@ def euler_to_quat_kernel(phi, theta, psi):
 
 @njit
 def closed_loop_kernel(law, lp, s0, wpts, swp, P, cfg, hp, pp, prp, op_psi, op_theta, x0,
-                       Vc, betaVc, w_c, rec, switch_ticks, x_end, info):
+                       nav, nav_noise, nav_st, nav_rec, Vc, betaVc, w_c, rec, switch_ticks, x_end, info):
     """Run the closed loop (see the module docstring). Writes ``rec`` rows, ``switch_ticks``
     (``switch_ticks[j]`` = first tick at which segment ``j`` was active, -1 if never), the final state
-    ``x_end`` and ``info`` (``INFO_*``). Returns the number of recorded rows."""
+    ``x_end`` and ``info`` (``INFO_*``). Returns the number of recorded rows.
+
+    ``nav`` (layout ``navigation.simnav.NV_*``): the law's fault-tolerant hold options and limits and,
+    when ``nav[NV_ON]`` is set, the navigation mode: at each guidance tick the sensors, dead
+    reckoning and filter of :func:`~auvguide.navigation.simnav.nav_tick_kernel` (noise pre-drawn in
+    ``nav_noise``, one row per guidance tick; state ``nav_st``) give the position handed to the
+    guidance, recorded in ``nav_rec`` (``NAV_CHANNELS``, one column per record row)."""
     h = cfg[CFG_H]
     n_ticks = int(cfg[CFG_N_TICKS])
     g_every = int(cfg[CFG_G_EVERY])
@@ -224,6 +237,14 @@ def closed_loop_kernel(law, lp, s0, wpts, swp, P, cfg, hp, pp, prp, op_psi, op_t
     q_ref = 0.0
 
     crab_on = cfg[CFG_CRAB] != 0.0
+    nav_on = nav[NV_ON] != 0.0
+    hold_unrel = nav[NV_HOLD_UNREL] != 0.0
+    hold_sat = nav[NV_HOLD_SAT] != 0.0
+    hold_any = hold_unrel or hold_sat
+    g_idx = 0
+    nav_ok = True
+    sat_h = False
+    sat_v = False
     a_cnt = 0
     g_cnt = 0
     r_cnt = 0
@@ -285,9 +306,17 @@ def closed_loop_kernel(law, lp, s0, wpts, swp, P, cfg, hp, pp, prp, op_psi, op_t
             delta_s = pitch_pid_kernel(pp, theta, theta_ref, q, theta_dot, q_ref, w, theta_int)
 
         if g_tick:
-            pos[0] = x[6]
-            pos[1] = x[7]
-            pos[2] = x[8]
+            if nav_on:
+                nav_ok = nav_tick_kernel(nav, nav_noise, nav_st, g_idx, x, u, v, w, phi, theta, psi, dt_g, pos)
+                g_idx += 1
+            else:
+                pos[0] = x[6]
+                pos[1] = x[7]
+                pos[2] = x[8]
+            if hold_any:
+                # saturation seen since the last guidance tick (GuidanceLaw.step's ``saturated``)
+                sat_h = hold_sat and abs(delta_r) >= nav[NV_DR_LIM]
+                sat_v = hold_sat and (abs(theta_d) >= nav[NV_THETA_LIM] or abs(delta_s) >= nav[NV_DS_LIM])
             k, pending = switch_kernel(swp, wpts, k, pending, pos[0], pos[1], pos[2])
             if switch_ticks[k] < 0.0:
                 switch_ticks[k] = i
@@ -302,6 +331,15 @@ def closed_loop_kernel(law, lp, s0, wpts, swp, P, cfg, hp, pp, prp, op_psi, op_t
                 crab[0] = math.nan
                 crab[1] = math.nan
             psi_d, theta_d = law(lp, s, seg, pos, crab, dt_g, s_next, diag)
+            if hold_any:
+                # the fault-tolerant hold (guidance.base.apply_hold): held entries keep their value
+                unrel = hold_unrel and not nav_ok
+                if unrel or sat_h:
+                    s_next[_H0] = s[_H0]
+                    s_next[_H1] = s[_H1]
+                if unrel or sat_v:
+                    s_next[_V0] = s[_V0]
+                    s_next[_V1] = s[_V1]
             for j in range(s.shape[0]):
                 s[j] = s_next[j]
 
@@ -379,6 +417,8 @@ def closed_loop_kernel(law, lp, s0, wpts, swp, P, cfg, hp, pp, prp, op_psi, op_t
             rec[R_VC, n_rec] = Vc[i]
             rec[R_VC + 1, n_rec] = betaVc[i]
             rec[R_VC + 2, n_rec] = w_c[i]
+            if nav_on:
+                nav_record_kernel(nav_st, nav_rec, n_rec)
             n_rec += 1
 
         # stop after the run-on time (the tick that reaches it is recorded, not integrated)
@@ -456,7 +496,8 @@ def loop_signature():
     a1 = types.float64[::1]
     a2 = types.float64[:, ::1]
     law_t = types.FunctionType(types.UniTuple(types.float64, 2)(a1, a1, a1, a1, a1, types.float64, a1, a1))
-    return types.int64(law_t, a1, a1, a2, a1, a1, a1, a1, a1, a1, a1, a1, a1, a1, a1, a1, a2, a1, a1, a1)
+    return types.int64(law_t, a1, a1, a2, a1, a1, a1, a1, a1, a1, a1, a1, a1, a1, a2, a1, a2,
+                       a1, a1, a1, a2, a1, a1, a1)
 
 
 class _LawPointer:
@@ -670,6 +711,11 @@ class LoopPlan:
     #: kernel arguments after the law (templates: never written; copied per run where the kernel writes)
     args: tuple
     meta: dict
+    #: the navigation mode (:class:`~auvguide.navigation.simnav.NavSimConfig`) or None (true position)
+    navigation: Any = None
+    #: guidance period (s) and initial position (m) (for the navigation mode's per-run arrays)
+    dt_g: float = 0.0
+    p0: tuple = (0.0, 0.0, 0.0)
 
 
 def prepare_loop(
@@ -682,6 +728,7 @@ def prepare_loop(
     switching: SwitchingPolicy | None = None,
     current=None,
     vehicle: Remus100Params | None = None,
+    navigation: NavSimConfig | None = None,
 ) -> LoopPlan:
     """Validate a closed-loop setup into a :class:`LoopPlan` (arguments as :func:`simulate`)."""
     from auvguide.environment.currents import NoCurrent
@@ -709,6 +756,8 @@ def prepare_loop(
     cur = current if current is not None else NoCurrent()
     if not hasattr(cur, "sample"):
         raise ConfigError("current", f"must be a current model with sample(n, h, rng), got {type(cur).__name__}")
+    if navigation is not None and not isinstance(navigation, NavSimConfig):
+        raise ConfigError("navigation", f"must be a NavSimConfig or None, got {type(navigation).__name__}")
 
     n_ticks = cfg.n_ticks
     pts = wp.points
@@ -754,9 +803,20 @@ def prepare_loop(
     op_psi = ap.psi_observer.to_kernel() if ap.psi_observer is not None else dummy_obs
     op_theta = ap.theta_observer.to_kernel() if ap.theta_observer is not None else dummy_obs
     s0 = gl.initial_state(params).to_kernel()
+    # the law's fault-tolerant hold (limits with the driver's round-off margin) and the navigation mode
+    nav_v = _nav.hold_vector(params, ap.heading.delta_max * (1.0 - 1e-9), ap.pitch.delta_max * (1.0 - 1e-9),
+                             THETA_D_MAX * (1.0 - 1e-9))
+    dt_g = cfg.guidance_every * cfg.h
+    n_rec_max = (n_ticks - 1) // cfg.record_every + 1
+    if navigation is not None:
+        # valid arrays of the plan's own seed (run_plan makes them per run; the template keeps the shapes)
+        nav_tail = _nav.run_arrays(navigation, _nav.plan_vector(navigation, nav_v, dt_g), navigation.seed,
+                                   _nav.n_guidance_ticks(n_ticks, cfg.guidance_every), dt_g, p0, n_rec_max)
+    else:
+        nav_tail = (nav_v, np.zeros((0, _nav.NOISE_N)), np.zeros(1), np.zeros((_nav.NAV_CH, 0)))
     args = tuple(_arr(a) for a in (
         params.to_kernel(), s0, pts, switching.to_kernel(), veh.to_kernel(), kcfg, ap.heading.to_kernel(),
-        ap.pitch.to_kernel(), ap.propeller.to_kernel(), op_psi, op_theta, x0))
+        ap.pitch.to_kernel(), ap.propeller.to_kernel(), op_psi, op_theta, x0) + nav_tail)
     meta = {
         "law": gl.name,
         "law_params": _params_dict(params),
@@ -767,12 +827,16 @@ def prepare_loop(
         "waypoints": pts.tolist(),
         "psi0": psi0,
     }
-    return LoopPlan(law=gl, current=cur, h=cfg.h, n_ticks=n_ticks,
-                    n_rec_max=(n_ticks - 1) // cfg.record_every + 1, n_waypoints=wp.n, args=args, meta=meta)
+    if navigation is not None:
+        meta["navigation"] = _params_dict(navigation)
+    return LoopPlan(law=gl, current=cur, h=cfg.h, n_ticks=n_ticks, n_rec_max=n_rec_max, n_waypoints=wp.n,
+                    args=args, meta=meta, navigation=navigation, dt_g=dt_g, p0=tuple(float(c) for c in p0))
 
 
-# kernel arguments the loop writes into (copied per run): the guidance state s0 (index 1) and x0 (11)
+# kernel arguments the loop writes into (copied per run): the guidance state s0 (index 1) and x0 (11);
+# the navigation arguments (12-15) are made per run by run_plan (never written without navigation)
 _WRITTEN_ARGS = (1, 11)
+_NAV_ARG = 12
 
 
 def sample_current(plan: LoopPlan, rng: np.random.Generator | None = None) -> tuple[np.ndarray, ...]:
@@ -793,10 +857,15 @@ def sample_current(plan: LoopPlan, rng: np.random.Generator | None = None) -> tu
 
 
 def run_plan(plan: LoopPlan, rng: np.random.Generator | None = None, meta: dict | None = None, *,
-             current: tuple[np.ndarray, ...] | None = None) -> SimulationResult:
+             current: tuple[np.ndarray, ...] | None = None, nav_seed: int | None = None) -> SimulationResult:
     """Run ``plan`` once: sample the current with ``rng``, run the compiled loop, wrap the record.
     ``current``: a series :func:`sample_current` returned for this plan's current model and grid,
-    used instead of drawing one (``rng`` is then unused); the loop does not write it."""
+    used instead of drawing one (``rng`` is then unused); the loop does not write it.
+
+    With the navigation mode, the sensor seed is ``nav_seed`` if given, else drawn from ``rng``
+    (after the current), else the plan's ``NavSimConfig.seed``; the result then has the extra
+    channels ``navigation.simnav.NAV_CHANNELS`` and ``meta["navigation"]`` the per-run sensor
+    constants and fix counts."""
     if current is None:
         cur = sample_current(plan, rng)
     else:
@@ -807,6 +876,18 @@ def run_plan(plan: LoopPlan, rng: np.random.Generator | None = None, meta: dict 
     args = list(plan.args)
     for j in _WRITTEN_ARGS:
         args[j] = args[j].copy()
+    nav = plan.navigation
+    if nav is not None:
+        if nav_seed is not None:
+            if isinstance(nav_seed, bool) or not isinstance(nav_seed, (int, np.integer)) or nav_seed < 0:
+                raise ConfigError("nav_seed", f"must be an integer >= 0, got {nav_seed!r}")
+            seed = int(nav_seed)
+        elif rng is not None and current is None:
+            seed = int(rng.integers(0, 2 ** 63 - 1))
+        else:
+            seed = nav.seed
+        args[_NAV_ARG:_NAV_ARG + 4] = _nav.run_arrays(nav, plan.args[_NAV_ARG], seed, plan.args[_NAV_ARG + 1].shape[0],
+                                                      plan.dt_g, plan.p0, plan.n_rec_max)
     rec = np.empty((N_CH, plan.n_rec_max))
     switch_ticks = np.empty(plan.n_waypoints)
     x_end = np.empty_like(args[11])
@@ -822,11 +903,22 @@ def run_plan(plan: LoopPlan, rng: np.random.Generator | None = None, meta: dict 
         "diverge_reason": DIVERGE_REASONS[int(info[INFO_DIVERGE_REASON])],
         "x_end": x_end.tolist(),
     })
+    if nav is not None:
+        nv, st = args[_NAV_ARG], args[_NAV_ARG + 2]
+        m["navigation"] = dict(m.get("navigation", {}), sensor_seed=seed, dvl_scale=float(nv[_nav.NV_SCALE]),
+                               dvl_offset=nv[_nav.NV_OFFSET:_nav.NV_OFFSET + 3].tolist(),
+                               heading_bias=float(nv[_nav.NV_BIAS]), fixes_accepted=int(st[_nav.D_N_ACC]),
+                               fixes_rejected=int(st[_nav.D_N_REJ]))
     if meta:
         m.update(meta)
     # channel j is row j of the record: contiguous views, no copies
-    return SimulationResult.from_record(rec, n_rec, meta=m, status=STATUS_NAMES[int(info[INFO_STATUS])],
-                                        t_complete=float(info[INFO_T_COMPLETE]))
+    res = SimulationResult.from_record(rec, n_rec, meta=m, status=STATUS_NAMES[int(info[INFO_STATUS])],
+                                       t_complete=float(info[INFO_T_COMPLETE]))
+    if nav is None:
+        return res
+    chans = {name: res[name] for name in res.channels}
+    chans.update(zip(_nav.NAV_CHANNELS, args[_NAV_ARG + 3][:, :n_rec]))
+    return SimulationResult(chans, meta=res.meta, status=res.status, t_complete=res.t_complete)
 
 
 def simulate(
@@ -841,6 +933,7 @@ def simulate(
     rng: np.random.Generator | None = None,
     vehicle: Remus100Params | None = None,
     meta: dict | None = None,
+    navigation: NavSimConfig | None = None,
 ) -> SimulationResult:
     """Run the REMUS 100 closed loop along ``waypoints`` (N x 3, NED, m) with guidance ``law``.
 
@@ -850,10 +943,12 @@ def simulate(
     ``config.order == "mss"``, else the paper's ``AcceptanceSphere(R=4)``); ``current``: a model from
     :mod:`auvguide.environment` (default none), sampled on the grid before the run with ``rng``;
     ``vehicle``: REMUS parameters (default MSS HEAD). ``meta`` is merged into the result's meta.
-    Equal to ``run_plan(prepare_loop(...), rng, meta)``.
+    ``navigation``: a :class:`~auvguide.navigation.simnav.NavSimConfig` to fly the guidance on
+    simulated sensors and the navigation filter instead of the true position (default None; see
+    ``docs/simulation.md``). Equal to ``run_plan(prepare_loop(...), rng, meta)``.
     """
     plan = prepare_loop(waypoints, law, law_params, config=config, autopilot=autopilot, switching=switching,
-                        current=current, vehicle=vehicle)
+                        current=current, vehicle=vehicle, navigation=navigation)
     return run_plan(plan, rng, meta)
 
 
@@ -895,6 +990,7 @@ def _autopilot_dict(ap: AutopilotConfig) -> dict:
 
 __all__ = [
     "SimConfig",
+    "NavSimConfig",
     "simulate",
     "LoopPlan",
     "prepare_loop",
