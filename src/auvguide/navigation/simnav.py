@@ -96,6 +96,8 @@ class NavSimConfig:
             fix after surfacing), ``(0, 0)``.
         seed: sensor seed when the run has no generator (``run_plan(..., nav_seed=)`` overrides it;
             with a generator the seed is drawn from it after the current).
+        dvl_scale, dvl_offset, heading_bias: fixed per-run constants (-, body ``(u, v, w)`` m/s, rad)
+            instead of the drawn ones (None: drawn from the spec), for runs with a known error.
     """
 
     sensors: SensorSpec = field(default_factory=SensorSpec)
@@ -104,6 +106,9 @@ class NavSimConfig:
     seabed_depth_m: float = math.inf
     first_fix_jump_m: tuple = (0.0, 0.0)
     seed: int = 0
+    dvl_scale: float | None = None
+    dvl_offset: tuple | None = None
+    heading_bias: float | None = None
 
     def __post_init__(self):
         if not isinstance(self.sensors, SensorSpec):
@@ -127,6 +132,20 @@ class NavSimConfig:
         object.__setattr__(self, "first_fix_jump_m", j)
         if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
             raise ConfigError("navigation.seed", f"must be an integer >= 0, got {self.seed!r}")
+        for name in ("dvl_scale", "heading_bias"):
+            v = getattr(self, name)
+            if v is not None:
+                if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                    raise ConfigError(f"navigation.{name}", f"must be a finite number or None, got {v!r}")
+                object.__setattr__(self, name, float(v))
+        if self.dvl_offset is not None:
+            try:
+                o = tuple(float(v) for v in self.dvl_offset)
+            except (TypeError, ValueError):
+                raise ConfigError("navigation.dvl_offset", f"must be (u, v, w) in m/s, got {self.dvl_offset!r}") from None
+            if len(o) != 3 or not all(math.isfinite(v) for v in o):
+                raise ConfigError("navigation.dvl_offset", f"must be a finite (u, v, w) in m/s, got {self.dvl_offset!r}")
+            object.__setattr__(self, "dvl_offset", o)
         if self.sensors.gps.delay_s > self.gps_period_s:
             raise ConfigError("navigation.sensors.gps.delay_s",
                               f"must be <= gps_period_s = {self.gps_period_s} s, got {self.sensors.gps.delay_s}")
@@ -170,9 +189,9 @@ def run_arrays(nav: NavSimConfig, template: np.ndarray, seed: int, n_g: int, dt_
     sensor constants and noise drawn by ``SensorSuite(nav.sensors, seed)``, the filter at ``p0``."""
     suite = SensorSuite(nav.sensors, int(seed))
     nv = template.copy()
-    nv[NV_SCALE] = suite.dvl_scale
-    nv[NV_OFFSET:NV_OFFSET + 3] = suite.dvl_offset
-    nv[NV_BIAS] = suite.heading_bias
+    nv[NV_SCALE] = suite.dvl_scale if nav.dvl_scale is None else nav.dvl_scale
+    nv[NV_OFFSET:NV_OFFSET + 3] = suite.dvl_offset if nav.dvl_offset is None else nav.dvl_offset
+    nv[NV_BIAS] = suite.heading_bias if nav.heading_bias is None else nav.heading_bias
     noise = np.ascontiguousarray(suite.draw_ticks(n_g, dt_g))
     fp = nav.filter if nav.filter is not None else NavFilterParams()
     if nav.filter is not None:
