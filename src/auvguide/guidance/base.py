@@ -21,8 +21,8 @@ Contract of a guidance law (checked for every registered law by ``tests/guidance
    state equals the current one in the held plane) when the law's params enable it
    (``freeze_unreliable``, ``freeze_saturated``; see :func:`apply_hold`). The command of the call is
    unchanged (it uses the pre-update state anyway); only the adaptation is stopped. The compiled
-   kernels do not see these inputs: the hold is applied after the kernel, so the closed-loop
-   simulator's compiled path (always "reliable", never held) is untouched.
+   kernels do not see these inputs: the hold is applied after the kernel. The closed-loop
+   simulator's compiled loop applies the same hold (``_H_IDX``/``_V_IDX``) when the params enable it.
 8. ``law.kernel`` is the compiled step with the signature
 
        kernel(p, s, seg, pos, crab, dt, s_next, diag) -> (psi_d, theta_d)
