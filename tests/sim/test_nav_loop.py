@@ -221,3 +221,22 @@ def test_bottom_lock_out_of_range_coasts_on_the_last_velocity():
     nav = NavSimConfig(sensors=exact(), filter=None, seabed_depth_m=200.0)
     r = simulate(NORTH, "los", config=SimConfig(t_max=30.0, run_on=None), navigation=nav)
     assert np.all(r["x_nav"] == 0.0) and r["x"][-1] > 20.0
+
+
+def test_true_track_errors_are_recorded_next_to_the_guidance_ones():
+    nav = NavSimConfig()
+    r = simulate(STRAIGHT, "alos", config=SimConfig(t_max=150.0), rng=np.random.default_rng(2), navigation=nav)
+    ref = simulate(STRAIGHT, "alos", config=SimConfig(t_max=150.0))
+    wp = Waypoints(STRAIGHT)
+    for j in range(0, len(r), 97):
+        seg = wp.segment(int(r["k_active"][j]))
+        est = seg.track_errors((r["x_nav"][j], r["y_nav"][j], r["z_nav"][j]))
+        true = seg.track_errors((r["x"][j], r["y"][j], r["z"][j]))
+        assert (r["x_e"][j], r["y_e"][j], r["z_e"][j]) == pytest.approx(tuple(est), abs=1e-9)
+        assert (r["x_e_true"][j], r["y_e_true"][j], r["z_e_true"][j]) == pytest.approx(tuple(true), abs=1e-9)
+    # exact sensors with a fix every tick: the true errors are the guidance's
+    e = simulate(STRAIGHT, "alos", config=SimConfig(t_max=150.0),
+                 navigation=NavSimConfig(sensors=exact(surface_depth_m=1e4), filter=None, gps_period_s=DT))
+    for a, b in (("x_e", "x_e_true"), ("y_e", "y_e_true"), ("z_e", "z_e_true")):
+        np.testing.assert_allclose(e[a], e[b], atol=1e-12)
+        np.testing.assert_array_equal(e[a], ref[a])

@@ -25,8 +25,10 @@ seeded per run, so a seed fixes everything and the compiled loop stays free of r
 The filter starts at the true initial position (a launch at a surveyed point).
 
 Record: channels :data:`NAV_CHANNELS`: ``x_nav, y_nav, z_nav`` (m, what the guidance saw),
-``nav_reliable`` (1/0) and ``nav_fix`` (1: a fix was accepted (or, without a filter, snapped to)
-since the previous record row, -1: rejected, 0: none).
+``nav_reliable`` (1/0), ``nav_fix`` (1: a fix was accepted (or, without a filter, snapped to)
+since the previous record row, -1: rejected, 0: none) and ``x_e_true, y_e_true, z_e_true`` (m, the
+track errors of the *true* position from the segment the guidance flies; ``x_e, y_e, z_e`` are the
+guidance's own, from the estimate; written by the loop).
 """
 
 from __future__ import annotations
@@ -42,7 +44,7 @@ from auvguide.navigation import kernels as K
 from auvguide.navigation.filter import NavFilterParams
 from auvguide.navigation.sensors import NOISE_N, NZ_ATT, NZ_DEPTH, NZ_DVL, NZ_GPS, NZ_LOST, SensorSpec, SensorSuite
 
-NAV_CHANNELS = ("x_nav", "y_nav", "z_nav", "nav_reliable", "nav_fix")
+NAV_CHANNELS = ("x_nav", "y_nav", "z_nav", "nav_reliable", "nav_fix", "x_e_true", "y_e_true", "z_e_true")
 NAV_CH = len(NAV_CHANNELS)
 
 # nav vector (per run: the per-run sensor constants are written by ``run_vector``)
@@ -286,7 +288,8 @@ def nav_tick_kernel(nv, noise, st, gi, x, u, v, w, phi, theta, psi, dt, pos):
 
 @njit
 def nav_record_kernel(st, nav_rec, j):
-    """Record row ``j``: the position the guidance saw, its reliability, the latched fix event."""
+    """Record row ``j``: the position the guidance saw, its reliability, the latched fix event (the
+    true track errors, rows 5-7, are the loop's)."""
     nav_rec[0, j] = st[D_OUT]
     nav_rec[1, j] = st[D_OUT + 1]
     nav_rec[2, j] = st[D_OUT + 2]

@@ -62,7 +62,7 @@ from auvguide.guidance.los import THETA_D_MAX
 from auvguide.navigation import simnav as _nav
 from auvguide.navigation.simnav import (NV_DR_LIM, NV_DS_LIM, NV_HOLD_SAT, NV_HOLD_UNREL, NV_ON, NV_THETA_LIM,
                                         NavSimConfig, nav_record_kernel, nav_tick_kernel)
-from auvguide.paths.segment import SEG_N
+from auvguide.paths.segment import SEG_N, track_errors_kernel
 from auvguide.paths.switching import MssAcceptanceSphere, SwitchingPolicy, switch_kernel
 from auvguide.paths.waypoints import Waypoints, segment_kernel
 from auvguide.sim.integrators import METHODS, WORK_N, step_kernel
@@ -130,6 +130,7 @@ for _first, _group in (("u", "u v w p q r"), ("x", "x y z"), ("phi", "phi theta 
     if tuple(CHANNELS[CH[_first]:CH[_first] + len(_group.split())]) != tuple(_group.split()):  # pragma: no cover
         raise ImportError(f"sim.result.CHANNELS changed: the loop expects {_group!r} from {_first!r}")
 
+_NAV_XE_TRUE = _nav.NAV_CHANNELS.index("x_e_true")
 _H0, _H1 = _H_IDX  # state entries the hold keeps per plane (guidance.base.apply_hold)
 _V0, _V1 = _V_IDX
 
@@ -419,6 +420,11 @@ def closed_loop_kernel(law, lp, s0, wpts, swp, P, cfg, hp, pp, prp, op_psi, op_t
             rec[R_VC + 2, n_rec] = w_c[i]
             if nav_on:
                 nav_record_kernel(nav_st, nav_rec, n_rec)
+                # the true track errors from the segment the guidance flies (NAV_CHANNELS' last three)
+                xe_t, ye_t, ze_t = track_errors_kernel(seg, x[6], x[7], x[8])
+                nav_rec[_NAV_XE_TRUE, n_rec] = xe_t
+                nav_rec[_NAV_XE_TRUE + 1, n_rec] = ye_t
+                nav_rec[_NAV_XE_TRUE + 2, n_rec] = ze_t
             n_rec += 1
 
         # stop after the run-on time (the tick that reaches it is recorded, not integrated)
