@@ -248,8 +248,9 @@ def prepare_case(scenario, law: str | None = None, overrides: Mapping[str, Any] 
     switching = _switching(s)
     current = _current(s, 1.0 / s.sim.guidance_rate_hz)
     vehicle = _vehicle(s)
+    navigation = s.navigation.to_config() if s.navigation.enabled else None
     plan = prepare_loop(waypoints, gl, params, config=config, autopilot=autopilot, switching=switching,
-                        current=current, vehicle=vehicle)
+                        current=current, vehicle=vehicle, navigation=navigation)
     return PreparedCase(
         scenario_id=s.id,
         law_name=law_name,
@@ -384,7 +385,8 @@ def simulate_prepared(case: PreparedCase, seed: int):
     if case.plan is not None:
         from auvguide.sim.loop import run_plan
 
-        return run_plan(case.plan, None, meta, current=_current_series(case.plan, int(seed)))
+        nav_seed = int(seed) if case.plan.navigation is not None else None  # sensors: SensorSuite(spec, seed)
+        return run_plan(case.plan, None, meta, current=_current_series(case.plan, int(seed)), nav_seed=nav_seed)
     return simulate(
         case.waypoints,
         case.law,
@@ -400,13 +402,31 @@ def simulate_prepared(case: PreparedCase, seed: int):
 
 
 def case_metrics(case: PreparedCase, result) -> dict[str, float]:
-    """The metrics of one run of ``case`` (docs/metrics.md)."""
+    """The metrics of one run of ``case`` (docs/metrics.md). With ``[navigation]`` the tracking errors are
+    the *true* ones (``*_e_true``; the guidance's own, from its estimate, give ``nav_*`` below)."""
     from auvguide.metrics import compute_metrics
 
-    return compute_metrics(
+    nav = "y_e_true" in result
+    if nav:
+        from auvguide.sim.result import SimulationResult
+
+        ch = {name: result[name] for name in result.channels}
+        for c in ("x_e", "y_e", "z_e"):
+            ch[c] = result[c + "_true"]
+        seen = result
+        result = SimulationResult(ch, meta=result.meta, status=result.status, t_complete=result.t_complete)
+    m = compute_metrics(
         result, n_waypoints=len(case.waypoints), waypoints=case.waypoints, acceptance_radius=case.switching.R,
         fin_limit=min(case.autopilot.heading.delta_max, case.autopilot.pitch.delta_max), vehicle=case.vehicle,
     )
+    if nav:
+        d = np.hypot(seen["x_nav"] - seen["x"], seen["y_nav"] - seen["y"])
+        m["nav_horizontal_error_mean_m"] = float(d.mean()) if d.size else math.nan
+        m["nav_horizontal_error_max_m"] = float(d.max()) if d.size else math.nan
+        m["nav_unreliable_fraction"] = float(1.0 - seen["nav_reliable"].mean()) if d.size else math.nan
+        m["nav_fixes_accepted"] = float(seen.meta["navigation"]["fixes_accepted"])
+        m["nav_fixes_rejected"] = float(seen.meta["navigation"]["fixes_rejected"])
+    return m
 
 
 def run_case(scenario, law: str, overrides: Mapping[str, Any], seed: int) -> dict[str, float]:

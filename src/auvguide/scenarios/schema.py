@@ -313,6 +313,58 @@ class SimSpec:
 
 
 @dataclass(frozen=True)
+class NavigationSpec:
+    enabled: bool = _doc("fly the guidance on simulated sensors and the navigation filter instead of the true "
+                         "position (docs/navigation.md); false: the true position (the paper)", default=False)
+    filter: bool = _doc("use the navigation filter; false: raw dead reckoning set to each GPS fix (a frontseat "
+                        "without a filter)", default=True)
+    sensors: str = _doc("sensor models: 'typical' (datasheet values) or 'typical,dvl.noise_std=0.02,gps.delay_s=0.5' "
+                        "(SI, angles in rad)", default="typical")
+    filter_params: str = _doc("navigation filter parameters, e.g. 'sigma_gps=2.5,blend_s=20' (NavFilterParams "
+                              "fields, SI; empty: the defaults)", default="")
+    gps_period_s: float = _doc("time between GPS fixes at the surface (s)", default=1.0)
+    seabed_depth_m: float = _doc("flat seabed depth for the DVL's bottom lock (m); 0: always in range", default=0.0)
+    first_fix_jump_m: tuple[float, ...] = _doc("(north, east) offset of the first fix after each dive (m)",
+                                               default=(0.0, 0.0))
+
+    def __post_init__(self):
+        self.to_config()  # validates every key (ConfigError naming it)
+
+    def to_config(self):
+        """The simulator's :class:`~auvguide.navigation.simnav.NavSimConfig` (also when not enabled)."""
+        from auvguide.navigation.aiding import navigation_from_table
+        from auvguide.navigation.sensors import SensorSpec
+        from auvguide.navigation.simnav import NavSimConfig
+
+        spec = SensorSpec.parse(self.sensors)
+        if spec is None:
+            raise ConfigError("sensors", f"must be 'typical' or 'typical,<sensor>.<field>=value,...', got {self.sensors!r}")
+        table: dict[str, Any] = {}
+        for item in (i.strip() for i in self.filter_params.split(",")):
+            if not item:
+                continue
+            if "=" not in item:
+                raise ConfigError("filter_params", f"{item!r} is not <field>=value")
+            k, v = (x.strip() for x in item.split("=", 1))
+            try:
+                table[k] = float(v)
+            except ValueError:
+                raise ConfigError(f"filter_params.{k}", f"must be a number, got {v!r}") from None
+        try:
+            params = navigation_from_table(table).params
+        except ConfigError as exc:
+            raise ConfigError("filter_params." + exc.field.split(".", 1)[-1], str(exc).split(": ", 1)[-1]) from None
+        if self.seabed_depth_m < 0:
+            raise ConfigError("seabed_depth_m", f"must be >= 0 (0: always in range), got {self.seabed_depth_m}")
+        try:
+            return NavSimConfig(sensors=spec, filter=params if self.filter else None, gps_period_s=self.gps_period_s,
+                                seabed_depth_m=self.seabed_depth_m if self.seabed_depth_m > 0 else math.inf,
+                                first_fix_jump_m=self.first_fix_jump_m)
+        except ConfigError as exc:
+            raise ConfigError(exc.field.replace("navigation.", "", 1), str(exc).split(": ", 1)[-1]) from None
+
+
+@dataclass(frozen=True)
 class Scenario:
     """A complete, validated scenario. ``guidance`` maps a law name to its parameter overrides."""
 
@@ -323,6 +375,7 @@ class Scenario:
     autopilot: AutopilotSpec = field(default_factory=AutopilotSpec, metadata={"section": AutopilotSpec})
     current: CurrentSpec = field(default_factory=CurrentSpec, metadata={"section": CurrentSpec})
     sim: SimSpec = field(default_factory=SimSpec, metadata={"section": SimSpec})
+    navigation: NavigationSpec = field(default_factory=NavigationSpec, metadata={"section": NavigationSpec})
     laws: tuple[str, ...] = _doc("laws that `reproduce` runs by default", default=("alos", "afxtlos", "tvld-afxtlos"))
     guidance: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}), metadata={"free_table": True})
 
