@@ -48,8 +48,16 @@ def session():
         rows.append([*f.output, *f.position, *f.correction, f.sigma_m, q.offset_m, float(q.reliable)])
     return {"rows": rows, "P": f.P.tolist(), "n": [f.n_accepted, f.n_rejected], "jit_disabled": JIT_DISABLED}
 
+def loop():
+    from auvguide.navigation.simnav import NavSimConfig
+    from auvguide.sim.loop import SimConfig, simulate
+    wp = [[0, 0, 0], [-5, 50, 2.5], [-25, 150, 25]]
+    r = simulate(wp, "alos", config=SimConfig(t_max=15.0), rng=np.random.default_rng(3),
+                 navigation=NavSimConfig(gps_period_s=0.5, first_fix_jump_m=(4.0, 1.0)))
+    return {k: r[k].tolist() for k in r}
+
 if __name__ == "__main__":
-    json.dump(session(), sys.stdout)
+    json.dump({"session": session(), "loop": loop()}, sys.stdout)
 """
 
 
@@ -59,10 +67,17 @@ def test_compiled_and_interpreted_filters_agree(tmp_path):
     env = dict(os.environ, AUVGUIDE_NO_JIT="1", PYTHONPATH=str(ROOT / "src"))
     proc = subprocess.run([sys.executable, str(script)], env=env, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr[-2000:]
-    interp = json.loads(proc.stdout)
+    out = json.loads(proc.stdout)
+    interp = out["session"]
     ns: dict = {}
     exec(compile(_SCRIPT, str(script), "exec"), ns)
     compiled = ns["session"]()
+    # the closed loop's navigation mode, interpreted and compiled
+    lc, li = ns["loop"](), out["loop"]
+    assert set(lc) == set(li) and "x_nav" in lc and len(lc["t"]) > 100
+    assert sum(v != 0.0 for v in lc["nav_fix"]) > 5
+    for name in lc:
+        np.testing.assert_allclose(lc[name], li[name], rtol=1e-11, atol=1e-11, err_msg=name)
     assert interp["jit_disabled"] is True and compiled["jit_disabled"] is False
     assert compiled["n"] == interp["n"] and compiled["n"][1] >= 1 and compiled["n"][0] > 200
     a, b = np.array(compiled["rows"], dtype=object), np.array(interp["rows"], dtype=object)

@@ -274,13 +274,10 @@ class NavFilter:
 
 
 def body_to_ned_horizontal(u: float, v: float, w: float, phi: float, theta: float, psi: float) -> tuple[float, float]:
-    """Horizontal NED velocity (m/s) of body velocities ``(u, v, w)`` at zyx Euler angles (rad)."""
-    cphi, sphi = math.cos(phi), math.sin(phi)
-    cth, sth = math.cos(theta), math.sin(theta)
-    cpsi, spsi = math.cos(psi), math.sin(psi)
-    vn = cpsi * cth * u + (cpsi * sth * sphi - spsi * cphi) * v + (spsi * sphi + cpsi * cphi * sth) * w
-    ve = spsi * cth * u + (cpsi * cphi + sphi * sth * spsi) * v + (spsi * sth * cphi - cpsi * sphi) * w
-    return vn, ve
+    """Horizontal NED velocity (m/s) of body velocities ``(u, v, w)`` at zyx Euler angles (rad): the
+    simulator's compiled :func:`~auvguide.navigation.kernels.body_to_ned_kernel`, so both dead-reckon alike."""
+    vn, ve = K.body_to_ned_kernel(float(u), float(v), float(w), float(phi), float(theta), float(psi))
+    return float(vn), float(ve)
 
 
 def rzyx(phi: float, theta: float, psi: float) -> np.ndarray:
