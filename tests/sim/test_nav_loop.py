@@ -240,3 +240,21 @@ def test_true_track_errors_are_recorded_next_to_the_guidance_ones():
     for a, b in (("x_e", "x_e_true"), ("y_e", "y_e_true"), ("z_e", "z_e_true")):
         np.testing.assert_allclose(e[a], e[b], atol=1e-12)
         np.testing.assert_array_equal(e[a], ref[a])
+
+
+def test_delayed_fixes_arrive_late_and_the_filter_compensates_the_latency():
+    # latency of a whole GPS period (1 s = 10 guidance ticks): no fix is lost, each is 1 s old
+    sens = exact(surface_depth_m=1e4, delay_s=1.0)
+    r = simulate(STRAIGHT, "alos", config=SimConfig(t_max=120.0), navigation=NavSimConfig(sensors=sens, filter=None))
+    ev = np.flatnonzero(r["nav_fix"] != 0.0)
+    assert np.array_equal(ev, np.arange(10, len(r), 10))
+    assert all(r["x_nav"][j] == r["x"][j - 10] and r["y_nav"][j] == r["y"][j - 10] for j in ev)
+    # the filter with delay_s = the latency compares each fix with its own time: the estimate stays
+    # within the dead-reckoning integration error; without it, each fix pulls the estimate ~2 m back
+    err = {}
+    for d in (1.0, 0.0):
+        q = simulate(STRAIGHT, "alos", config=SimConfig(t_max=200.0),
+                     navigation=NavSimConfig(sensors=sens, filter=NavFilterParams(delay_s=d)))
+        assert q.meta["navigation"]["fixes_accepted"] == 200 and q.meta["navigation"]["fixes_rejected"] == 0
+        err[d] = np.hypot(q["x_nav"] - q["x"], q["y_nav"] - q["y"])[600:].max()
+    assert err[1.0] < 0.2 and err[0.0] > 1.0

@@ -213,6 +213,26 @@ def run_arrays(nav: NavSimConfig, template: np.ndarray, seed: int, n_g: int, dt_
 
 
 @njit
+def _deliver(nv, st, f, pv, gi, use_filter):
+    """The pending fix, if due at tick ``gi``: to the filter (gated) or, without one, the DR set to it."""
+    if st[D_PEND] < 0.0 or gi < st[D_PEND]:
+        return
+    st[D_PEND] = -1.0
+    if use_filter:
+        if K.nav_fix_kernel(f, pv, st[D_FIX], st[D_FIX + 1], nv[NV_SIGMA], st[D_FOUT:D_FOUT + K.FIX_N]):
+            st[D_EVENT] = 1.0
+            st[D_N_ACC] += 1.0
+        else:
+            st[D_EVENT] = -1.0
+            st[D_N_REJ] += 1.0
+    else:
+        st[D_PN] = st[D_FIX]
+        st[D_PN + 1] = st[D_FIX + 1]
+        st[D_EVENT] = 1.0
+        st[D_N_ACC] += 1.0
+
+
+@njit
 def nav_tick_kernel(nv, noise, st, gi, x, u, v, w, phi, theta, psi, dt, pos):
     """One guidance tick ``gi`` (period ``dt``): sensors, dead reckoning, GPS, filter (module
     docstring). Writes the position for the guidance into ``pos`` and returns True when it is reliable."""
@@ -240,7 +260,9 @@ def nav_tick_kernel(nv, noise, st, gi, x, u, v, w, phi, theta, psi, dt, pos):
         st[D_PN + 1] += dt * st[D_VN + 1]
         if use_filter:
             K.nav_predict_kernel(f, pv, dt, vn, ve)
-    # GPS: sample at the surface, deliver after the delay
+    # GPS: a pending fix that is due arrives (before a new one is sampled, so a delay of a whole
+    # period loses nothing), a new fix is sampled at the surface, and a fix without delay arrives at once
+    _deliver(nv, st, f, pv, gi, use_filter)
     if z_true < nv[NV_SURFACE]:
         if gi >= st[D_NEXT_GPS]:
             fn = x[6] + noise[gi, NZ_GPS]
@@ -255,20 +277,7 @@ def nav_tick_kernel(nv, noise, st, gi, x, u, v, w, phi, theta, psi, dt, pos):
             st[D_NEXT_GPS] = gi + nv[NV_GPS_EVERY]
     else:
         st[D_DIVED] = 1.0
-    if st[D_PEND] >= 0.0 and gi >= st[D_PEND]:
-        st[D_PEND] = -1.0
-        if use_filter:
-            if K.nav_fix_kernel(f, pv, st[D_FIX], st[D_FIX + 1], nv[NV_SIGMA], st[D_FOUT:D_FOUT + K.FIX_N]):
-                st[D_EVENT] = 1.0
-                st[D_N_ACC] += 1.0
-            else:
-                st[D_EVENT] = -1.0
-                st[D_N_REJ] += 1.0
-        else:
-            st[D_PN] = st[D_FIX]
-            st[D_PN + 1] = st[D_FIX + 1]
-            st[D_EVENT] = 1.0
-            st[D_N_ACC] += 1.0
+    _deliver(nv, st, f, pv, gi, use_filter)
     if use_filter:
         pos[0] = f[K.S_X] + f[K.S_O]
         pos[1] = f[K.S_X + 1] + f[K.S_O + 1]
