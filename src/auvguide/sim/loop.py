@@ -22,6 +22,8 @@ Order of operations at a tick (``order="sampled"``, the default)::
 
     1. measure x_i (Euler angles from the quaternion in 13-state runs); true crab angles alpha, beta
     2. guidance tick: switch_kernel -> k, segment_kernel, law kernel -> psi_d, theta_d, diagnostics
+       (with ``navigation``: first the sensors and the filter give the position they use; the
+       law's fault-tolerant hold, when its params enable it, after the law kernel)
     3. autopilot tick: LOS observers (if enabled) update with the latest command and their *updated*
        angles become psi_ref/theta_ref (without an observer psi_ref = psi_d); desired rates;
        heading and pitch laws -> delta_r, delta_s; their integrals += dt wrap(angle - ref);
