@@ -258,3 +258,30 @@ def test_delayed_fixes_arrive_late_and_the_filter_compensates_the_latency():
         assert q.meta["navigation"]["fixes_accepted"] == 200 and q.meta["navigation"]["fixes_rejected"] == 0
         err[d] = np.hypot(q["x_nav"] - q["x"], q["y_nav"] - q["y"])[600:].max()
     assert err[1.0] < 0.2 and err[0.0] > 1.0
+
+
+def test_the_saturation_hold_acts_without_navigation_exactly_as_guidance_law_step():
+    # the true position, a sharp turn and the paper's current: fins at their limits for a while
+    wp = [[0, 0, 0], [80, 0, 8], [80, 60, 8], [0, 60, 2]]
+    gl = get_law("afxtlos")
+    params = gl.default_params(freeze_saturated=True)
+    cfg = SimConfig(t_max=150.0)
+    r = simulate(wp, gl, params, config=cfg, current=PaperCurrent(), rng=np.random.default_rng(4))
+    free = simulate(wp, gl, gl.default_params(), config=cfg, current=PaperCurrent(), rng=np.random.default_rng(4))
+    assert "x_nav" not in r
+    lim = math.radians(20.0) * (1.0 - 1e-9)
+    way = Waypoints(wp)
+    s = gl.initial_state(params)
+    n_sat = 0
+    for j in range(len(r)):
+        sat = (False, False)
+        if j > 0:
+            sat = (abs(r["delta_r"][j - 1]) >= lim,
+                   abs(r["theta_d"][j - 1]) >= THETA_D_MAX * (1.0 - 1e-9) or abs(r["delta_s"][j - 1]) >= lim)
+        n_sat += sat[0] or sat[1]
+        cmd, diag, s = gl.step(params, s, way.segment(int(r["k_active"][j])), (r["x"][j], r["y"][j], r["z"][j]), DT,
+                               crab=(r["alpha"][j], r["beta"][j]), saturated=sat)
+        assert (cmd.psi_d, cmd.theta_d, diag.alpha_hat, diag.beta_hat) == (
+            r["psi_d"][j], r["theta_d"][j], r["alpha_hat"][j], r["beta_hat"][j]), j
+    assert n_sat >= 10
+    assert not np.array_equal(r["beta_hat"], free["beta_hat"]) or not np.array_equal(r["alpha_hat"], free["alpha_hat"])
