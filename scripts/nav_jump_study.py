@@ -39,8 +39,8 @@ def main(argv=None) -> int:
     from auvguide.sim.loop import prepare_loop, run_plan
 
     wp = [[0, 0, 0], [50, 0, 5], [500, 0, 5], [550, 0, 0], [700, 0, 0], [750, 0, 5], [1100, 0, 5]]
-    print(f"| law | nav | beta_hat excursion after the jump (deg) | true error 30 s after (m) | mission mean true abs(y_e) (m) "
-          f"| largest y_e step seen (m) | completed |")
+    print("| law | nav | beta_hat excursion after the jump (deg) | true error 30 s after (m) | mission mean true abs(y_e) (m) "
+          "| largest y_e step seen (m) | completed |")
     print("|---|---|---|---|---|---|---|")
     for law in args.laws:
         gl = get_law(law)

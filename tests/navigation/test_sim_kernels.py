@@ -80,8 +80,7 @@ def test_compiled_and_interpreted_filters_agree(tmp_path):
         np.testing.assert_allclose(lc[name], li[name], rtol=1e-11, atol=1e-11, err_msg=name)
     assert interp["jit_disabled"] is True and compiled["jit_disabled"] is False
     assert compiled["n"] == interp["n"] and compiled["n"][1] >= 1 and compiled["n"][0] > 200
-    a, b = np.array(compiled["rows"], dtype=object), np.array(interp["rows"], dtype=object)
-    assert len(a) == len(b) > 1400
+    assert len(compiled["rows"]) == len(interp["rows"]) > 1400
     for ra, rb in zip(compiled["rows"], interp["rows"]):
         np.testing.assert_allclose(ra, rb, rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(compiled["P"], interp["P"], rtol=1e-12, atol=1e-15)
