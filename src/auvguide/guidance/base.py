@@ -24,8 +24,9 @@ Contract of a guidance law (checked for every registered law by ``tests/guidance
    :class:`~auvguide.guidance.runner.GuidanceRunner` uses it for the recovery ramp after a hold
    (``hold_recover_s``, :func:`recover_gain`). The command of the call is
    unchanged (it uses the pre-update state anyway); only the adaptation is stopped or scaled. The compiled
-   kernels do not see these inputs: the hold is applied after the kernel, so the closed-loop
-   simulator's compiled path (always "reliable", never held, gain 1) is untouched.
+   kernels do not see these inputs: the hold is applied after the kernel. The closed-loop
+   simulator's compiled loop applies the same hold and ramp (``_H_IDX``/``_V_IDX``) when the params
+   enable them.
 8. ``law.kernel`` is the compiled step with the signature
 
        kernel(p, s, seg, pos, crab, dt, s_next, diag) -> (psi_d, theta_d)
