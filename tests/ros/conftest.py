@@ -187,8 +187,10 @@ def test_node():
 
 
 def mission_text(ned_waypoints, *, law: str = "afxtlos", mode: str = "oms", origin=(40.4237, -86.9212),
-                 **replace) -> str:
-    """The example mission (field gains) with other waypoints (given in NED about ``origin``) and keys replaced."""
+                 navigation: str | None = None, **replace) -> str:
+    """The example mission (field gains) with other waypoints (given in NED about ``origin``) and keys
+    replaced; its ``[navigation]`` table removed (``navigation=None``) or replaced by ``navigation``
+    (the table's body, TOML lines)."""
     fr = LocalFrame(*origin)
     wps = []
     for x, y, z in ned_waypoints:
@@ -197,6 +199,9 @@ def mission_text(ned_waypoints, *, law: str = "afxtlos", mode: str = "oms", orig
     text = example_config(law, mode).replace("fsync = true", "fsync = false")
     text = re.sub(r"waypoints = \[\n.*?\n\]", "waypoints = [\n" + "\n".join(wps) + "\n]", text, flags=re.S)
     text = text.replace("# origin = {", "origin = {")
+    body = "" if navigation is None else "[navigation]\n" + navigation.strip() + "\n\n"
+    text, n = re.subn(r"^\[navigation\].*?(?=^\[log\])", body, text, count=1, flags=re.S | re.M)
+    assert n == 1
     for key, value in replace.items():
         text, n = re.subn(rf"^{key} = .*$", f"{key} = {value}", text, count=1, flags=re.M)
         assert n == 1, key

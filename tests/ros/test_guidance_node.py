@@ -1,5 +1,7 @@
 """(1) The guidance node against a test publisher driving a kinematic vehicle (real rclpy, two processes).
 
+The mission has no ``[navigation]`` table: the odometry position goes to the law as it comes.
+
 The vehicle follows each published command exactly (the paper's kinematic amplitude-phase model
 with constant crab angles) along a straight path, starting 15 m to the side and 4 m above it. Every
 published heading, pitch, depth and speed must equal the library's own law (a GuidanceRunner built
@@ -67,6 +69,7 @@ def test_commands_equal_the_library_law_and_errors_converge(tmp_path, nodes, tes
     x, y, z, psi, theta = 0.0, 15.0, 1.0, 0.3, 0.0
     n_steps = 900  # 180 s at 5 Hz
     ye, ze, worst = [], [], 0.0
+    sat, n_sat = (False, False), 0  # the backseat's saturation rule: the previous pitch command at max_pitch
     for k in range(n_steps):
         u, v, w = _body_velocity(theta)
         stamp = 1_000_000 + k
@@ -90,7 +93,10 @@ def test_commands_equal_the_library_law_and_errors_converge(tmp_path, nodes, tes
         assert d["odom_stamp_ns"] == stamp and d["watchdog"] == "ok", d
         # the library's law on the same inputs
         crab = crab_angles(u, v, w, 0.0, theta) if ref_law.needs_crab else None
-        out = ref.update((x, y, z), dt, crab=crab)
+        out = ref.update((x, y, z), dt, crab=crab, saturated=sat)
+        assert (d["sat_h"], d["sat_v"]) == (int(sat[0]), int(sat[1])) and d["nav_filter"] == "off", d
+        n_sat += sat[1]
+        sat = (False, abs(out.command.theta_d) >= mission.driver.max_pitch)
         heading = got["guidance/heading"].data
         pitch = got["guidance/pitch"].data
         err = [abs(wrap_scalar(heading - frames.yaw_enu_from_ned(out.command.psi_d))),
@@ -111,6 +117,9 @@ def test_commands_equal_the_library_law_and_errors_converge(tmp_path, nodes, tes
         x += dt * U_h * math.cos(psi + BETA)
         y += dt * U_h * math.sin(psi + BETA)
         z += -dt * U * math.sin(theta - ALPHA)
+    # the first steps (4 m above the path) command more than max_pitch: freeze_saturated held the
+    # vertical estimate there, in the node and in the reference alike
+    assert n_sat >= 1 if law == "afxtlos" else True
     ye, ze = np.abs(ye), np.abs(ze)
     assert ye[0] > 14.0 and ze[0] > 3.5
     # converged: the last 30 s within 0.3 m laterally and 0.2 m vertically, errors shrinking

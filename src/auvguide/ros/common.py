@@ -13,6 +13,7 @@ import rclpy
 from builtin_interfaces.msg import Time
 from nav_msgs.msg import Odometry
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import NavSatFix, NavSatStatus
 
 from auvguide.core.errors import ConfigError
 from auvguide.ros import frames
@@ -24,6 +25,7 @@ TOPIC_DEPTH = "guidance/depth"
 TOPIC_SPEED = "guidance/speed"
 TOPIC_DIAGNOSTICS = "guidance/diagnostics"
 TOPIC_STATUS = "frontseat/status"
+TOPIC_GPS_FIX = "gps/fix"
 SETPOINT_TOPICS = (TOPIC_HEADING, TOPIC_PITCH, TOPIC_DEPTH, TOPIC_SPEED)
 
 TOPIC_TYPES = {
@@ -34,6 +36,7 @@ TOPIC_TYPES = {
     TOPIC_SPEED: "std_msgs/msg/Float64",
     TOPIC_DIAGNOSTICS: "diagnostic_msgs/msg/DiagnosticArray",
     TOPIC_STATUS: "diagnostic_msgs/msg/DiagnosticArray",
+    TOPIC_GPS_FIX: "sensor_msgs/msg/NavSatFix",
 }
 """Every topic of the graph and its type (what bringup records)."""
 
@@ -100,6 +103,27 @@ def odom_ned(m: Odometry) -> OdomNED:
     t = m.twist.twist.linear
     u, v, w = frames.frd_from_flu(t.x, t.y, t.z)
     return OdomNED(x, y, z, phi, theta, psi, u, v, w, ns_from_stamp(m.header.stamp))
+
+
+GPS_FRAME = "gps"
+
+
+def navsatfix_msg(stamp_ns: int, lat_deg: float, lon_deg: float, valid: bool) -> NavSatFix:
+    """A GPS fix as ``sensor_msgs/msg/NavSatFix`` (WGS-84 degrees; altitude unknown: NaN, covariance
+    unknown). ``valid`` False (``$GPRMC`` status ``V``) -> ``status.status = STATUS_NO_FIX``."""
+    m = NavSatFix()
+    m.header.stamp = stamp_from_ns(stamp_ns)
+    m.header.frame_id = GPS_FRAME
+    m.status.status = NavSatStatus.STATUS_FIX if valid else NavSatStatus.STATUS_NO_FIX
+    m.status.service = NavSatStatus.SERVICE_GPS
+    m.latitude, m.longitude, m.altitude = float(lat_deg), float(lon_deg), math.nan
+    m.position_covariance_type = NavSatFix.COVARIANCE_TYPE_UNKNOWN
+    return m
+
+
+def fix_usable(m: NavSatFix) -> bool:
+    """A fix the navigation filter may use: ``status >= STATUS_FIX`` and finite latitude/longitude."""
+    return int(m.status.status) >= NavSatStatus.STATUS_FIX and is_finite(m.latitude, m.longitude)
 
 
 def is_finite(*vals: float) -> bool:

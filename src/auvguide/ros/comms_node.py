@@ -21,6 +21,7 @@ from the cycle's log row (state, watchdog, link, frontseat mode, navigation ages
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import threading
 import time
@@ -38,16 +39,24 @@ from auvguide.backseat.setpoints import SetpointFault, Setpoints
 from auvguide.core.errors import ConfigError
 from auvguide.ros import frames
 from auvguide.ros.common import (
-    QOS, SETPOINT_TOPICS, TOPIC_DEPTH, TOPIC_DIAGNOSTICS, TOPIC_HEADING, TOPIC_ODOMETRY, TOPIC_PITCH, TOPIC_SPEED,
-    TOPIC_STATUS, odometry_msg,
+    QOS, SETPOINT_TOPICS, TOPIC_DEPTH, TOPIC_DIAGNOSTICS, TOPIC_GPS_FIX, TOPIC_HEADING, TOPIC_ODOMETRY, TOPIC_PITCH,
+    TOPIC_SPEED, TOPIC_STATUS, navsatfix_msg, odometry_msg,
 )
+from sensor_msgs.msg import NavSatFix
 
 DIAG_KEYS = ("x_e", "y_e", "z_e", "alpha_hat", "beta_hat", "Delta_h", "Delta_v", "aux")
+NAV_KEYS = ("nav_reliable", "nav_reason", "nav_sigma", "nav_offset")
+"""The guidance node's filter quality, carried into the cycle row (held setpoints keep them)."""
+STEP_NAV_KEYS = ("x", "y", "x_raw", "y_raw", "gps_fix", "gps_nis")
+"""The guidance node's filtered position and this step's fix: only in the row of the cycle it answered."""
 STATUS_KEYS = ("tick", "t", "odom_stamp_ns", "state", "watchdog", "watchdog_reason", "link_up", "fs_mode", "lat", "lon", "x", "y", "z",
                "psi", "theta", "nav_age", "att_age", "k_active", "cmd_mode", "cmd_heading", "cmd_depth", "cmd_speed",
                "delta_r", "delta_s", "lines_in", "lines_out", "garbage",
                # the setpoints the driver used this cycle (fresh or held) and their diagnostics
-               "psi_d", "theta_d", "x_e", "y_e", "z_e", "alpha_hat", "beta_hat", "Delta_h", "Delta_v", "aux")
+               "psi_d", "theta_d", "x_e", "y_e", "z_e", "alpha_hat", "beta_hat", "Delta_h", "Delta_v", "aux",
+               # the guidance node's navigation filter (when the mission's [navigation] filter = true)
+               "x_raw", "y_raw", "nav_reliable", "nav_reason", "nav_sigma", "nav_offset", "gps_fix", "gps_nis",
+               "sat_h", "sat_v")
 
 
 class CommsNode(Node):
@@ -70,6 +79,8 @@ class CommsNode(Node):
             raise ConfigError("expect_recorder", f"must be true or false, got {self.expect_recorder!r}")
         self.pub_odom = self.create_publisher(Odometry, TOPIC_ODOMETRY, QOS)
         self.pub_status = self.create_publisher(DiagnosticArray, TOPIC_STATUS, QOS)
+        self.pub_fix = self.create_publisher(NavSatFix, TOPIC_GPS_FIX, QOS)
+        self.nav_filter = bool(mission.navigation is not None and mission.navigation.filter)
         self.cond = threading.Condition()
         self.count = {t: 0 for t in (*SETPOINT_TOPICS, TOPIC_DIAGNOSTICS, "steps", "diag_any")}
         self.value = {t: math.nan for t in SETPOINT_TOPICS}
@@ -81,10 +92,13 @@ class CommsNode(Node):
     def graph_ready(self) -> bool:
         """The guidance node subscribes ``odometry``, publishes the four setpoints, and its
         diagnostics have reached this node; with ``expect_recorder``, a recorder subscribes every topic too."""
+        n_fix = 1 if self.nav_filter else 0  # the guidance node's filter takes the fixes
         ok = (self.pub_odom.get_subscription_count() > 0 and self.count["diag_any"] > 0
+              and self.pub_fix.get_subscription_count() >= n_fix
               and all(self.count_publishers(t) > 0 for t in SETPOINT_TOPICS))
         if ok and self.expect_recorder:
             ok = (self.pub_odom.get_subscription_count() >= 2 and self.pub_status.get_subscription_count() >= 1
+                  and self.pub_fix.get_subscription_count() >= n_fix + 1
                   and all(self.count_subscribers(t) >= 2 for t in (*SETPOINT_TOPICS, TOPIC_DIAGNOSTICS)))
         return ok
 
@@ -148,20 +162,44 @@ class RosSetpointSource:
         self.replies = 0
         self.missed = 0
         self.first_tick = -1  # the first request (a guidance node that never answers is stale from there)
+        self.nav = None  # the driver's NavState (set by main): its newest $GPRMC goes out on gps/fix
+        self._gps_tick = -1
+        self.fixes_published = 0
 
-    def publish_odometry(self, sol, tick: int) -> int:
+    def _next_stamp(self) -> int:
         stamp = max(time.time_ns(), self._last_stamp + 1)
         self._last_stamp = stamp
+        return stamp
+
+    def publish_odometry(self, sol, tick: int, stamp: int | None = None) -> int:
+        stamp = self._next_stamp() if stamp is None else stamp
         self.node.pub_odom.publish(odometry_msg(stamp, sol.x, sol.y, sol.z, sol.phi, sol.theta, sol.psi,
                                                 sol.u, sol.v, sol.w))
         self.published_tick = tick
         return stamp
 
+    def publish_fix(self, stamp: int) -> bool:
+        """A ``$GPRMC`` that arrived since the last call goes out on ``gps/fix`` with ``stamp`` (the
+        stamp of the odometry published right after it, so the guidance node uses it in that step);
+        status ``V`` is sent as ``STATUS_NO_FIX``. True when one was published."""
+        nav = self.nav
+        if nav is None or nav.gps is None or nav.gps_tick <= self._gps_tick:
+            return False
+        self._gps_tick = nav.gps_tick
+        g = nav.gps
+        if g.lat_deg is None or g.lon_deg is None:
+            return False
+        self.node.pub_fix.publish(navsatfix_msg(stamp, g.lat_deg, g.lon_deg, g.status == "A"))
+        self.fixes_published += 1
+        return True
+
     def setpoints(self, sol, tick: int, dt: float) -> Setpoints:
         n = self.node
         with n.cond:
             before = dict(n.count)
-        stamp = self.publish_odometry(sol, tick)
+        stamp = self._next_stamp()
+        self.publish_fix(stamp)
+        self.publish_odometry(sol, tick, stamp)
 
         def answered():
             d = n.diag
@@ -189,6 +227,10 @@ class RosSetpointSource:
                 raise SetpointFault(reason, f"guidance node: {d.get('_message', '')}")
             self.replies += 1
             diag = {k: float(d[k]) for k in DIAG_KEYS if isinstance(d.get(k), (int, float))}
+            if d.get("nav_filter") == "on":
+                # the row shows what the guidance used, as the backseat's: x, y filtered, x_raw, y_raw
+                # the frontseat's; quality and fix of this step
+                diag.update({k: d[k] for k in (*NAV_KEYS, *STEP_NAV_KEYS) if k in d})
             self.last = Setpoints(
                 psi_d=frames.psi_ned_from_enu(values[TOPIC_HEADING]),
                 theta_d=frames.theta_frd_from_flu(values[TOPIC_PITCH]),
@@ -204,6 +246,9 @@ class RosSetpointSource:
             raise SetpointFault("guidance_stale", "no setpoints from the guidance node " +
                                 ("yet" if self.last is None else f"for {age:.2f} s") +
                                 f" > {n.guidance_timeout_s:g} s")
+        # held: the row keeps this cycle's own (frontseat) position, not the earlier filtered one
+        self.last = self.last._replace(diagnostics={k: v for k, v in self.last.diagnostics.items()
+                                                    if k not in STEP_NAV_KEYS})
         return self.last
 
 
@@ -282,7 +327,9 @@ def main(args) -> int:
                 "origin": [mission.frame.lat0_deg, mission.frame.lon0_deg], "geodesy": mission.geodesy,
                 "waypoints_ned": mission.waypoints_ned().tolist(), "time_scale": args.time_scale,
                 "lockstep": args.lockstep, "dry_run": args.dry_run, "setpoint_source": "ros",
-                "reply_timeout_s": node.reply_timeout_s, "guidance_timeout_s": node.guidance_timeout_s}
+                "reply_timeout_s": node.reply_timeout_s, "guidance_timeout_s": node.guidance_timeout_s,
+                "nav_filter": "guidance_node" if mission.navigation is not None and mission.navigation.filter
+                else "off"}
         from auvguide.backseat.logs import LogBusyError
 
         try:
@@ -294,8 +341,12 @@ def main(args) -> int:
         except OSError as exc:
             raise ConfigError("--log", f"cannot write in {args.log}: {exc.strerror or exc}") from None
         link = Link(args.port, baudrate=args.baud, reconnect_interval_s=args.reconnect_s)
-        driver = BackseatDriver(mission, link, log, mode=args.mode, dry_run=args.dry_run, time_scale=args.time_scale,
-                                lockstep=args.lockstep, setpoint_source=source)
+        # the navigation filter of a [navigation] filter = true mission runs in the guidance node (on
+        # the odometry and gps/fix published here), so the driver here passes the frontseat's position on
+        driver = BackseatDriver(dataclasses.replace(mission, navigation=None), link, log, mode=args.mode,
+                                dry_run=args.dry_run, time_scale=args.time_scale, lockstep=args.lockstep,
+                                setpoint_source=source)
+        source.nav = driver.nav
         holder["driver"] = driver
         t_end = time.monotonic() + node.discovery_wait_s
         while not node.graph_ready() and time.monotonic() < t_end and not stop.event.is_set():
@@ -321,7 +372,7 @@ def main(args) -> int:
         for s, h in previous.items():
             signal.signal(s, h)
     print(f"ros comms: {outcome.status} ({outcome.reason}) after {outcome.ticks} cycles; guidance replies "
-          f"{source.replies}, missed {source.missed}; lines in {driver.counts['lines_in']}, out "
+          f"{source.replies}, missed {source.missed}; gps fixes {source.fixes_published}; lines in {driver.counts['lines_in']}, out "
           f"{driver.counts['lines_out']}; log {args.log}", flush=True)
     if outcome.status == "completed":
         return 0

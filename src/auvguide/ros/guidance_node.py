@@ -8,6 +8,15 @@ is always ``1 / rate_hz``. Frames are converted once, here: Odometry (``map`` EN
 FLU) -> NED position, zyx Euler angles, FRD body velocities (-> crab angles, as the backseat's
 navigation); the command back to ENU yaw and FLU pitch (positive nose down). See docs/ros2.md.
 
+Navigation (the mission's ``[navigation]`` table, as in the backseat driver): with ``filter = true``
+the position fed to the law is the output of :class:`~auvguide.navigation.aiding.NavAiding` (the
+odometry's DVL body velocities and attitude for dead reckoning, the ``gps/fix`` fixes converted by
+the mission's :class:`~auvguide.backseat.geodesy.LocalFrame`, chi-square gate, blended corrections),
+and the law gets ``nav_reliable`` (the filter's quality) and ``saturated`` (the commanded pitch at
+``max_pitch``, a fin at its limit in the newest ``frontseat/status`` of an ``omp`` run), so laws with
+``freeze_unreliable`` / ``freeze_saturated`` hold their estimates as in the backseat. Without the
+table (or ``filter = false``) the odometry position is used as it comes.
+
 Watchdog status in the diagnostics: ``ok``; ``odometry_stale`` (no odometry for
 ``odometry_timeout_s``: no setpoints are published, the communication node's watchdog then takes
 the safe action); ``no_crab`` (a law that needs crab angles and no DVL velocities);
@@ -29,9 +38,10 @@ from std_msgs.msg import Float64
 from auvguide.core.errors import ConfigError
 from auvguide.ros import frames
 from auvguide.ros.common import (
-    QOS, TOPIC_DEPTH, TOPIC_DIAGNOSTICS, TOPIC_HEADING, TOPIC_ODOMETRY, TOPIC_PITCH, TOPIC_SPEED, OdomNED,
-    is_finite, odom_ned, stamp_from_ns,
+    QOS, TOPIC_DEPTH, TOPIC_DIAGNOSTICS, TOPIC_GPS_FIX, TOPIC_HEADING, TOPIC_ODOMETRY, TOPIC_PITCH, TOPIC_SPEED,
+    TOPIC_STATUS, OdomNED, fix_usable, is_finite, ns_from_stamp, odom_ned, stamp_from_ns,
 )
+from sensor_msgs.msg import NavSatFix
 
 TRIGGERS = ("odometry", "timer")
 READ_ONLY = ("mission", "guidance", "rate_hz", "trigger")
@@ -95,11 +105,28 @@ class GuidanceNode(Node):
         self.dt = 1.0 / self.rate_hz
         self.runner = GuidanceRunner(self.law, self.mission.waypoints_ned(), self.mission.make_policy(),
                                      params=self.params)
+        # navigation: the mission's [navigation] table, as the backseat driver uses it (docs/ros2.md)
+        self.frame = self.mission.frame  # the backseat's LocalFrame (mission.geodesy, exact LTP by default)
+        nc = self.mission.navigation
+        self.aiding = None
+        if nc is not None and nc.filter:
+            from auvguide.navigation.aiding import NavAiding
+
+            self.aiding = NavAiding(nc.params, self.dt)
+        self.pending_fix: tuple[int, float, float] | None = None  # (stamp_ns, north, east) of the newest fix
+        self.fix_counts = {"received": 0, "ignored": 0, "accepted": 0, "rejected": 0}
+        self.sat = (False, False)  # actuator limits seen at the previous step (freeze_saturated)
+        self.fs_status: dict | None = None  # newest frontseat/status (its fin angles in omp mode)
         self._warm_up()
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.pub = {t: self.create_publisher(Float64, t, QOS) for t in (TOPIC_HEADING, TOPIC_PITCH, TOPIC_DEPTH,
                                                                             TOPIC_SPEED)}
         self.pub_diag = self.create_publisher(DiagnosticArray, TOPIC_DIAGNOSTICS, QOS)
+        # created before the odometry subscription, so a fix and the odometry that follows it, both
+        # ready in one wait, are normally taken in that order; a fix that comes after the odometry
+        # it was stamped for is used by the next step (see _navigate)
+        self.sub_fix = self.create_subscription(NavSatFix, TOPIC_GPS_FIX, self._on_fix, QOS)
+        self.sub_status = self.create_subscription(DiagnosticArray, TOPIC_STATUS, self._on_status, QOS)
         self.sub = self.create_subscription(Odometry, TOPIC_ODOMETRY, self._on_odometry, QOS)
         self.timer = self.create_timer(self.dt, self._on_timer)
         self.latest: Odometry | None = None
@@ -165,6 +192,64 @@ class GuidanceNode(Node):
         wp = self.mission.waypoints_ned()
         r = GuidanceRunner(self.law, wp, self.mission.make_policy(), params=self.params)
         r.update(wp[0] + np.array([1.0, 1.0, 0.5]), self.dt, crab=(0.0, 0.0) if self.law.needs_crab else None)
+        if self.aiding is not None:  # and the filter's (a throw-away one: a start, a prediction, a fix)
+            from auvguide.navigation.aiding import NavAiding
+
+            a = NavAiding(self.aiding.params, self.dt)
+            a.step((0.0, 0.0), (1.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+            a.step((0.0, 0.0), (1.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.5, 0.0))
+
+    def _on_fix(self, msg: NavSatFix) -> None:
+        """A GPS fix: kept (north, east through the mission's frame) until the next step uses it."""
+        self.fix_counts["received"] += 1
+        if self.aiding is None:
+            return
+        if not fix_usable(msg):
+            self.fix_counts["ignored"] += 1
+            return
+        n, e = self.frame.to_ne(float(msg.latitude), float(msg.longitude))
+        self.pending_fix = (ns_from_stamp(msg.header.stamp), n, e)
+
+    def _on_status(self, msg: DiagnosticArray) -> None:
+        if msg.status:
+            self.fs_status = diag_values(msg)
+
+    def _navigate(self, o: OdomNED):
+        """The position fed to the guidance and the hold inputs: ``(p_ned, nav_reliable, kv)``.
+
+        Without the filter: the odometry position, reliable. With it: the odometry's DVL body
+        velocities and attitude (and a GPS fix whose stamp is not after the odometry's) through
+        :class:`~auvguide.navigation.aiding.NavAiding`, the object the backseat driver uses."""
+        if self.aiding is None:
+            return o.p_ned, True, {"nav_filter": "off"}
+        gps, fix_stamp = None, None
+        if self.pending_fix is not None and self.pending_fix[0] <= o.stamp_ns:
+            fix_stamp, n, e = self.pending_fix
+            self.pending_fix = None
+            gps = (n, e)
+        a = self.aiding.step((o.x, o.y), (o.u, o.v, o.w), (o.phi, o.theta, o.psi), gps)
+        q = a.quality
+        kv = {"nav_filter": "on", "x": a.x, "y": a.y, "x_raw": o.x, "y_raw": o.y, "nav_reliable": int(q.reliable),
+              "nav_reason": q.reason, "nav_sigma": float(q.sigma_m), "nav_offset": float(q.offset_m)}
+        if a.fix is not None:
+            self.fix_counts["accepted" if a.fix.accepted else "rejected"] += 1
+            kv.update({"gps_fix": "accepted" if a.fix.accepted else "rejected", "gps_nis": float(a.fix.nis),
+                       "gps_stamp_ns": fix_stamp, "gps_north": gps[0], "gps_east": gps[1]})
+            if not a.fix.accepted:
+                self.get_logger().warning(f"GPS fix rejected (NIS {a.fix.nis:.1f} > {self.aiding.params.gate_chi2:g})")
+        kv.update({f"fixes_{k}": v for k, v in self.fix_counts.items()})
+        return (a.x, a.y, o.z), bool(q.reliable), kv
+
+    def _saturation(self, theta_d: float) -> tuple[bool, bool]:
+        """The backseat's rule: the commanded pitch at ``max_pitch``; in ``omp`` mode (the newest
+        ``frontseat/status``) a fin at ``fin_max``. Used by the next step (``freeze_saturated``)."""
+        lim = self.mission.omp.fin_max * (1.0 - 1e-9)
+        st = self.fs_status or {}
+        omp = st.get("cmd_mode") == "omp"
+        dr, ds = st.get("delta_r"), st.get("delta_s")
+        sat_h = omp and isinstance(dr, float) and abs(dr) >= lim
+        sat_v = abs(theta_d) >= self.mission.driver.max_pitch or (omp and isinstance(ds, float) and abs(ds) >= lim)
+        return bool(sat_h), bool(sat_v)
 
     def _on_odometry(self, msg: Odometry) -> None:
         self.latest, self.latest_ns = msg, time.monotonic_ns()
@@ -196,7 +281,9 @@ class GuidanceNode(Node):
                 self._fault("no_crab", f"{self.law.name} needs the body velocities (crab angles)", o)
                 return
         try:
-            out = self.runner.update(o.p_ned, self.dt, crab=crab)
+            p, reliable, nav_kv = self._navigate(o)
+            sat = self.sat
+            out = self.runner.update(p, self.dt, crab=crab, nav_reliable=reliable, saturated=sat)
         except Exception as exc:  # noqa: BLE001 - any failure of the law is a watchdog event
             self._fault("guidance_failed", f"{type(exc).__name__}: {exc}", o)
             return
@@ -206,14 +293,20 @@ class GuidanceNode(Node):
             return
         self.steps += 1
         self.state = "completed" if out.completed else "active"
+        self.sat = self._saturation(theta_d)
         depth = oms_depth_target(o.z, theta_d, self.mission.driver)
         self.pub[TOPIC_HEADING].publish(Float64(data=frames.yaw_enu_from_ned(psi_d)))
         self.pub[TOPIC_PITCH].publish(Float64(data=frames.pitch_flu_from_frd(theta_d)))
         self.pub[TOPIC_DEPTH].publish(Float64(data=depth))
         self.pub[TOPIC_SPEED].publish(Float64(data=self.mission.speed))
         self.step_latency_s.append(time.perf_counter() - t0)
-        self._publish_diag(o, out, level=DiagnosticStatus.OK, message=self.state,
-                           extra={"psi_d": psi_d, "theta_d": theta_d, "depth_d": depth, "speed": self.mission.speed})
+        extra = {"psi_d": psi_d, "theta_d": theta_d, "depth_d": depth, "speed": self.mission.speed,
+                 "sat_h": int(sat[0]), "sat_v": int(sat[1])}
+        extra.update(nav_kv)
+        level, message = DiagnosticStatus.OK, self.state
+        if not reliable:
+            level, message = DiagnosticStatus.WARN, f"{self.state}; position unreliable ({nav_kv['nav_reason']})"
+        self._publish_diag(o, out, level=level, message=message, extra=extra)
         self.last_step_mono_ns = time.monotonic_ns()
 
     def _fault(self, reason: str, detail: str, o: OdomNED) -> None:
