@@ -231,10 +231,13 @@ class GuidanceNode(Node):
         q = a.quality
         kv = {"nav_filter": "on", "x": a.x, "y": a.y, "x_raw": o.x, "y_raw": o.y, "nav_reliable": int(q.reliable),
               "nav_reason": q.reason, "nav_sigma": float(q.sigma_m), "nav_offset": float(q.offset_m)}
-        if a.fix is not None:
+        if gps is not None:
+            kv.update({"gps_stamp_ns": fix_stamp, "gps_north": gps[0], "gps_east": gps[1]})
+        if gps is not None and a.fix is None:  # the first step: the filter starts at the fix
+            kv["gps_fix"] = "start"
+        elif a.fix is not None:
             self.fix_counts["accepted" if a.fix.accepted else "rejected"] += 1
-            kv.update({"gps_fix": "accepted" if a.fix.accepted else "rejected", "gps_nis": float(a.fix.nis),
-                       "gps_stamp_ns": fix_stamp, "gps_north": gps[0], "gps_east": gps[1]})
+            kv.update({"gps_fix": "accepted" if a.fix.accepted else "rejected", "gps_nis": float(a.fix.nis)})
             if not a.fix.accepted:
                 self.get_logger().warning(f"GPS fix rejected (NIS {a.fix.nis:.1f} > {self.aiding.params.gate_chi2:g})")
         kv.update({f"fixes_{k}": v for k, v in self.fix_counts.items()})
