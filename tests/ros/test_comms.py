@@ -49,10 +49,13 @@ def _start_pair(nodes, tmp_path, fs, mission, *comms_ros_args, ts: str = "20"):
 
 
 def test_field_mission_completes_through_ros(tmp_path, nodes, frontseat):
+    """The field mission file (``[navigation] filter = true``) against a frontseat with typical sensors
+    (noisy, biased DVL and compass, GPS at the surface only): the guidance node's filter takes the
+    fixes the communication node forwards on ``gps/fix``, and the mission completes."""
     # lockstep runs as fast as the three processes answer; time scale 1 only governs the simulated
     # frontseat's free-running after 0.5 s (wall) without an $OSD, so a stall of the loaded machine
     # cannot let a command expire
-    fs = frontseat("--lockstep", "--current", "0.1")
+    fs = frontseat("--lockstep", "--current", "0.1", "--sensors", "typical")
     mission = write_mission(tmp_path / "m.toml", law="afxtlos", mode="oms")
     g, c = _start_pair(nodes, tmp_path, fs, mission, "-p", "reply_timeout_s:=2.0", ts="1")
     rc = c.proc.wait(timeout=150)
@@ -78,6 +81,22 @@ def test_field_mission_completes_through_ros(tmp_path, nodes, frontseat):
     assert [e for e in ev if e["event"] == "servo_mode"][0]["source"] == "oms"
     t_done = run.events_of("completed")[0]["t"]
     assert not [e for e in ev if e["event"] == "command_expired" and e["t"] < t_done]
+    # navigation: the filter ran in the guidance node; the log shows what the guidance used
+    from auvguide.backseat.mission import load_mission
+
+    m = load_mission(mission)
+    assert m.navigation.filter and run.meta["nav_filter"] == "guidance_node"
+    assert a["nav_reliable"].notna().all() and set(a["nav_reason"].dropna()) <= {"ok", "blending", "rejected_fix",
+                                                                                  "uncertain"}
+    fixes = a["gps_fix"].dropna()
+    assert (fixes == "accepted").sum() >= 5 and "--sensors" in " ".join(fs.proc.args), fixes.value_counts()
+    assert "gps fixes" in out
+    # the frontseat's lat/lon -> NED with the mission's own frame (exact LTP), as the backseat does
+    assert m.geodesy == "ltp"
+    ne = np.array([m.frame.to_ne(la, lo) for la, lo in zip(a["lat"], a["lon"])])
+    assert np.abs(ne - a[["x_raw", "y_raw"]].to_numpy(float)).max() < 1e-9
+    # the filtered position stays within metres of the frontseat's (DVL/compass errors, GPS noise)
+    assert np.hypot(a["x"] - a["x_raw"], a["y"] - a["y_raw"]).max() < 10.0
     assert g.proc.poll() is None  # the guidance node keeps running until stopped
     assert g.stop() == 0
 
