@@ -82,6 +82,18 @@ def test_bringup_bag_read_back_by_analyze(tmp_path):
     # ... and a ROS 1 bag with the same messages too
     from auvguide.analysis.rosbag import is_bag, load_bag
 
+    # the mission's filter ran in the guidance node on the fixes forwarded on gps/fix; bag rows carry
+    # the position the driver logged (filtered), as cycles.csv does
+    from rosbags.highlevel import AnyReader
+
+    with AnyReader([bag]) as rd:
+        n_fix = sum(c.msgcount for c in rd.connections if c.topic == "/gps/fix")
+    assert n_fix >= 10, n_fix
+    rb, rl = load_bag(bag).active, load_run(log).active
+    assert len(rb) == len(rl) and (rl["gps_fix"] == "accepted").sum() >= 5
+    assert np.allclose(rb[["x", "y", "x_raw", "y_raw"]].to_numpy(float), rl[["x", "y", "x_raw", "y_raw"]].to_numpy(float),
+                       rtol=0, atol=1e-12)
+    assert (np.hypot(rl["x"] - rl["x_raw"], rl["y"] - rl["y_raw"]) > 0).any()
     ros1 = tmp_path / "run.bag"
     _to_ros1(bag, ros1)
     assert is_bag(ros1) and is_bag(bag) and not is_bag(log)

@@ -24,7 +24,9 @@ status     diagnostic_msgs/DiagnosticArray   one row per driver cycle: tick, t, 
 ========== ================================= ===================================================
 
 Rows: with ``status``, one per driver cycle (exactly the backseat log's ``cycles.csv`` rows), the
-guidance values joined through the odometry stamp; events ``watchdog``, ``completed`` and ``end``
+guidance values joined through the odometry stamp, the horizontal position ``x, y`` the status's
+(with the mission's navigation filter on: the guidance node's filtered position, as in
+``cycles.csv``; ``x_raw, y_raw`` the frontseat's); events ``watchdog``, ``completed`` and ``end``
 are derived from the status states.
 """
 
@@ -148,6 +150,9 @@ def load_bag(path, topic_map: dict | None = None) -> BackseatRun:
                 if st is not None and r.get("state") in ("active", "completed"):
                     r.update({k: st.get(k) for k in DIAG_FLOATS})
                     r["k_active"] = st.get("k_active")
+            # the horizontal position the driver logged (cycles.csv): with a [navigation] filter the
+            # guidance node's filtered one (the odometry carries the frontseat's, x_raw / y_raw)
+            r.update({k: s[k] for k in ("x", "y", "x_raw", "y_raw") if isinstance(s.get(k), float)})
             # what the driver used this cycle (held setpoints included), when the status carries it
             r.update({k: s[k] for k in (*DIAG_FLOATS, "k_active") if k in s})
             rows.append(r)
