@@ -3,7 +3,8 @@
 A test publisher sends odometry (a kinematic vehicle at 1.5 m/s taking each published heading and
 pitch, starting 5 m east of the path and 1 m below it, its DVL velocities exact) and ``gps/fix`` fixes (``sensor_msgs/NavSatFix``, WGS-84):
 one a second for the first 10 s (the surface), none for 50 s, then a fix 8 m east of the dead
-reckoning (the surfacing jump), later an impossible fix 5 km away and a fix with ``STATUS_NO_FIX``.
+reckoning (the surfacing jump), later an impossible fix 5 km away and a fix with ``STATUS_NO_FIX``
+(and one surface fix stamped ahead of its odometry, which the node uses one step later).
 Every step is compared with the library's own objects fed the same inputs: the backseat's
 :class:`~auvguide.navigation.aiding.NavAiding` for the position, the ``GuidanceRunner`` with
 ``nav_reliable`` and the backseat's saturation rule for the command (both to 1e-9). Then:
@@ -40,6 +41,7 @@ SURFACE_FIXES = range(0, 51, 5)  # steps (5 Hz): one fix a second for the first 
 K_JUMP, JUMP_E = 300, 8.0  # t = 60 s: a fix 8 m east of the dead reckoning
 K_BAD, BAD_NE = 450, (3000.0, 4000.0)  # t = 90 s: a fix 5 km away
 K_NOFIX = 470  # a fix with STATUS_NO_FIX (ignored)
+K_AHEAD = 25  # a surface fix stamped 1 s after its odometry (a clock ahead): used one step later
 N_STEPS = 530
 
 
@@ -97,8 +99,9 @@ def test_gps_jump_blended_impossible_fix_rejected_estimates_held(tmp_path, nodes
             fix = frame.to_geodetic(*BAD_NE)
         if fix is not None or k == K_NOFIX:
             lat, lon = fix if fix is not None else frame.to_geodetic(x, y)
-            pub_fix.publish(navsatfix_msg(stamp, lat, lon, valid=fix is not None))
-            sent[stamp] = (lat, lon)
+            fstamp = stamp + (1_000_000_000 if k == K_AHEAD else 0)
+            pub_fix.publish(navsatfix_msg(fstamp, lat, lon, valid=fix is not None))
+            sent[fstamp] = (lat, lon)
             time.sleep(0.02)  # the fix goes first (a late one is used by the next step, named in its diagnostics)
         n0 = {t: len(test_node.received[t]) for t in (*SETPOINT_TOPICS, TOPIC_DIAGNOSTICS)}
         pub.publish(odometry_msg(stamp, x, y, z, 0.0, theta, psi, U, 0.0, 0.0))
@@ -152,6 +155,7 @@ def test_gps_jump_blended_impossible_fix_rejected_estimates_held(tmp_path, nodes
     reason = [r["nav_reason"] for r in rows]
     fixes = {k: r for k, r in enumerate(rows) if "gps_fix" in r}
     assert fixes[0]["gps_fix"] == "start"  # the first fix starts the filter
+    assert K_AHEAD not in fixes and fixes[K_AHEAD + 1]["gps_stamp_ns"] == 5_000_000 + K_AHEAD + 1_000_000_000
     assert len(fixes) == len(SURFACE_FIXES) + 2, sorted(fixes)  # the NO_FIX one was not used
     assert rows[-1]["fixes_ignored"] == 1 and rows[-1]["fixes_received"] == len(SURFACE_FIXES) + 3
     # (a) the jump: accepted, its correction (metres) taken out of the output and let in over blend_s

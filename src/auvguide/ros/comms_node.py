@@ -14,6 +14,13 @@ source replaced by :class:`RosSetpointSource`:
 * a fault reported by the guidance node (``guidance_failed``, ``no_crab``, ...) trips the watchdog
   with that reason.
 
+Navigation: each new ``$GPRMC`` goes out on ``gps/fix`` (``sensor_msgs/msg/NavSatFix``, WGS-84)
+right before the cycle's odometry, with the same stamp. The navigation filter of a mission with
+``[navigation] filter = true`` runs in the guidance node on these two topics, so the driver here
+runs without it (it passes the frontseat's position on); the guidance node's filtered position and
+quality come back in its diagnostics and go into the cycle row (``x``, ``y`` filtered, ``x_raw``,
+``y_raw``, ``nav_*``, ``gps_fix``), as in the backseat's own log.
+
 ``frontseat/status`` (``diagnostic_msgs/msg/DiagnosticArray``) is published once per driver cycle
 from the cycle's log row (state, watchdog, link, frontseat mode, navigation ages, the command sent);
 ``odometry`` is also published on cycles without guidance (tripped, completed) while navigation exists.

@@ -114,6 +114,7 @@ class GuidanceNode(Node):
 
             self.aiding = NavAiding(nc.params, self.dt)
         self.pending_fix: tuple[int, float, float] | None = None  # (stamp_ns, north, east) of the newest fix
+        self.pending_waited = False  # a step passed the pending fix by (its stamp was after that odometry's)
         self.fix_counts = {"received": 0, "ignored": 0, "accepted": 0, "rejected": 0}
         self.sat = (False, False)  # actuator limits seen at the previous step (freeze_saturated)
         self.fs_status: dict | None = None  # newest frontseat/status (its fin angles in omp mode)
@@ -209,6 +210,7 @@ class GuidanceNode(Node):
             return
         n, e = self.frame.to_ne(float(msg.latitude), float(msg.longitude))
         self.pending_fix = (ns_from_stamp(msg.header.stamp), n, e)
+        self.pending_waited = False
 
     def _on_status(self, msg: DiagnosticArray) -> None:
         if msg.status:
@@ -223,10 +225,15 @@ class GuidanceNode(Node):
         if self.aiding is None:
             return o.p_ned, True, {"nav_filter": "off"}
         gps, fix_stamp = None, None
-        if self.pending_fix is not None and self.pending_fix[0] <= o.stamp_ns:
-            fix_stamp, n, e = self.pending_fix
-            self.pending_fix = None
-            gps = (n, e)
+        if self.pending_fix is not None:
+            # the fix of this odometry (stamp not after it), or one a step has already passed by (a
+            # source whose stamps run ahead of the odometry's: at most one step late, never lost)
+            if self.pending_fix[0] <= o.stamp_ns or self.pending_waited:
+                fix_stamp, n, e = self.pending_fix
+                self.pending_fix = None
+                gps = (n, e)
+            else:
+                self.pending_waited = True
         a = self.aiding.step((o.x, o.y), (o.u, o.v, o.w), (o.phi, o.theta, o.psi), gps)
         q = a.quality
         kv = {"nav_filter": "on", "x": a.x, "y": a.y, "x_raw": o.x, "y_raw": o.y, "nav_reliable": int(q.reliable),
