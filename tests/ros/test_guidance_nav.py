@@ -199,3 +199,40 @@ def test_gps_jump_blended_impossible_fix_rejected_estimates_held(tmp_path, nodes
     assert min(frac) > 0.9, frac
     print(f"jump correction {dp:.2f} m, worst output step beyond the dead reckoning {step.max() * 100:.2f} cm; "
           f"{len(held)} steps held")
+
+
+def test_saturation_inputs_follow_the_backseat_rule(tmp_path):
+    """``saturated`` for the next step: the commanded pitch at ``max_pitch``; in an ``omp`` run a fin
+    at ``fin_max`` in the newest ``frontseat/status`` (a real node in this process, fed real messages)."""
+    import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+
+    from auvguide.ros.guidance_node import GuidanceNode
+
+    def status(**kv):
+        st = DiagnosticStatus(name="auvguide/frontseat", values=[
+            KeyValue(key=k, value=repr(v) if isinstance(v, float) else str(v)) for k, v in kv.items()])
+        return DiagnosticArray(status=[st])
+
+    path = tmp_path / "m.toml"
+    path.write_text(mission_text([(0.0, 0.0, 5.0), (600.0, 0.0, 5.0)], mode="omp", navigation=NAV))
+    ctx = rclpy.context.Context()
+    rclpy.init(context=ctx)
+    node = None
+    try:
+        node = GuidanceNode(str(path), context=ctx)
+        mp, fm = node.mission.driver.max_pitch, node.mission.omp.fin_max
+        assert node._saturation(0.99 * mp) == (False, False)
+        assert node._saturation(-mp) == (False, True) and node._saturation(mp) == (False, True)
+        node._on_status(status(cmd_mode="omp", delta_r=fm, delta_s=0.1 * fm))
+        assert node._saturation(0.0) == (True, False)
+        node._on_status(status(cmd_mode="omp", delta_r=-0.5 * fm, delta_s=-fm))
+        assert node._saturation(0.0) == (False, True)
+        node._on_status(status(cmd_mode="omp", delta_r=-fm, delta_s=fm))
+        assert node._saturation(0.0) == (True, True)
+        node._on_status(status(cmd_mode="oms", delta_r=fm, delta_s=fm))  # fins not commanded by the backseat
+        assert node._saturation(0.0) == (False, False)
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.shutdown(context=ctx)
