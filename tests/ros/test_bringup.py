@@ -92,7 +92,7 @@ def test_bringup_bag_read_back_by_analyze(tmp_path):
     rb, rl = load_bag(bag).active, load_run(log).active
     assert len(rb) == len(rl) and (rl["gps_fix"] == "accepted").sum() >= 5
     assert np.allclose(rb[["x", "y", "x_raw", "y_raw"]].to_numpy(float), rl[["x", "y", "x_raw", "y_raw"]].to_numpy(float),
-                       rtol=0, atol=1e-12)
+                       rtol=0, atol=1e-12, equal_nan=True)  # NaN x_raw: a cycle with held setpoints
     assert (np.hypot(rl["x"] - rl["x_raw"], rl["y"] - rl["y_raw"]) > 0).any()
     ros1 = tmp_path / "run.bag"
     _to_ros1(bag, ros1)

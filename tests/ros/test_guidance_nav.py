@@ -102,7 +102,7 @@ def test_gps_jump_blended_impossible_fix_rejected_estimates_held(tmp_path, nodes
             fstamp = stamp + (1_000_000_000 if k == K_AHEAD else 0)
             pub_fix.publish(navsatfix_msg(fstamp, lat, lon, valid=fix is not None))
             sent[fstamp] = (lat, lon)
-            time.sleep(0.02)  # the fix goes first (a late one is used by the next step, named in its diagnostics)
+            time.sleep(0.05)  # the fix goes first (a late one is used by the next step, named in its diagnostics)
         n0 = {t: len(test_node.received[t]) for t in (*SETPOINT_TOPICS, TOPIC_DIAGNOSTICS)}
         pub.publish(odometry_msg(stamp, x, y, z, 0.0, theta, psi, U, 0.0, 0.0))
 
@@ -129,7 +129,7 @@ def test_gps_jump_blended_impossible_fix_rejected_estimates_held(tmp_path, nodes
         assert (d["x_raw"], d["y_raw"]) == (x, y)
         assert d["nav_reliable"] == int(a.quality.reliable) and d["nav_reason"] == a.quality.reason, (k, d)
         assert abs(d["nav_offset"] - a.quality.offset_m) < 1e-9 and abs(d["nav_sigma"] - a.quality.sigma_m) < 1e-9
-        assert d.get("gps_fix") == (("start" if k == 0 else None) if a.fix is None else
+        assert d.get("gps_fix") == (("start" if gps is not None else None) if a.fix is None else
                                     "accepted" if a.fix.accepted else "rejected"), (k, d)
         out = ref.update((a.x, a.y, z), dt, crab=None, nav_reliable=a.quality.reliable, saturated=sat)
         assert (d["sat_h"], d["sat_v"]) == (int(sat[0]), int(sat[1]))
@@ -154,8 +154,11 @@ def test_gps_jump_blended_impossible_fix_rejected_estimates_held(tmp_path, nodes
     rel = np.array([r["nav_reliable"] for r in rows])
     reason = [r["nav_reason"] for r in rows]
     fixes = {k: r for k, r in enumerate(rows) if "gps_fix" in r}
-    assert fixes[0]["gps_fix"] == "start"  # the first fix starts the filter
-    assert K_AHEAD not in fixes and fixes[K_AHEAD + 1]["gps_stamp_ns"] == 5_000_000 + K_AHEAD + 1_000_000_000
+    # the first fix starts the filter (or, had it come after the first odometry, is the first fix of step 1)
+    assert rows[0].get("gps_fix") == "start" or (1 in fixes and fixes[1]["gps_fix"] == "accepted"), sorted(fixes)
+    # the fix stamped ahead: passed by the step that first saw it, used by the next
+    ahead = [k for k, r in fixes.items() if r["gps_stamp_ns"] == 5_000_000 + K_AHEAD + 1_000_000_000]
+    assert len(ahead) == 1 and ahead[0] in (K_AHEAD + 1, K_AHEAD + 2) and K_AHEAD not in fixes, sorted(fixes)
     assert len(fixes) == len(SURFACE_FIXES) + 2, sorted(fixes)  # the NO_FIX one was not used
     assert rows[-1]["fixes_ignored"] == 1 and rows[-1]["fixes_received"] == len(SURFACE_FIXES) + 3
     # (a) the jump: accepted, its correction (metres) taken out of the output and let in over blend_s

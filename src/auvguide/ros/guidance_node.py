@@ -227,7 +227,7 @@ class GuidanceNode(Node):
         gps, fix_stamp = None, None
         if self.pending_fix is not None:
             # the fix of this odometry (stamp not after it), or one a step has already passed by (a
-            # source whose stamps run ahead of the odometry's: at most one step late, never lost)
+            # source whose stamps run ahead of the odometry's: one step later, never held longer)
             if self.pending_fix[0] <= o.stamp_ns or self.pending_waited:
                 fix_stamp, n, e = self.pending_fix
                 self.pending_fix = None
