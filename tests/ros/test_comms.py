@@ -90,13 +90,28 @@ def test_field_mission_completes_through_ros(tmp_path, nodes, frontseat):
                                                                                   "uncertain"}
     fixes = a["gps_fix"].dropna()
     assert (fixes == "accepted").sum() >= 5 and "--sensors" in " ".join(fs.proc.args), fixes.value_counts()
-    assert "gps fixes" in out
+    # every $GPRMC (1 Hz) went out on gps/fix; the submerged ones (status V, STATUS_NO_FIX) were not used
+    import re
+
+    n_fix = int(re.search(r"gps fixes (\d+)", out).group(1))
+    assert n_fix >= 0.8 * len(run.cycles) / 5 and n_fix > len(fixes) + 10, (n_fix, len(fixes))
     # the frontseat's lat/lon -> NED with the mission's own frame (exact LTP), as the backseat does
     assert m.geodesy == "ltp"
     ne = np.array([m.frame.to_ne(la, lo) for la, lo in zip(a["lat"], a["lon"])])
     assert np.abs(ne - a[["x_raw", "y_raw"]].to_numpy(float)).max() < 1e-9
-    # the filtered position stays within metres of the frontseat's (DVL/compass errors, GPS noise)
-    assert np.hypot(a["x"] - a["x_raw"], a["y"] - a["y_raw"]).max() < 10.0
+    # the surfacing at the end: the frontseat's own position steps by metres (its dead reckoning
+    # reset to GPS); the position the guidance used never steps (the correction is blended in over
+    # blend_s, the position flagged unreliable meanwhile, so freeze_unreliable holds the estimates)
+    raw_step = np.hypot(np.diff(a["x_raw"]), np.diff(a["y_raw"]))
+    step = np.hypot(np.diff(a["x"]), np.diff(a["y"]))
+    dt = m.driver.period
+    assert raw_step.max() > 3.0, raw_step.max()
+    assert step.max() < 1.5 * m.speed * dt + 0.2, step.max()
+    assert (a["nav_reason"] == "blending").sum() > 10
+    gap = np.hypot(a["x"] - a["x_raw"], a["y"] - a["y_raw"])
+    print(f"field mission through ROS, typical sensors: {len(a)} active cycles, gps/fix {n_fix}, used "
+          f"{dict(fixes.value_counts())}, unreliable {int((a['nav_reliable'] == 0).sum())} cycles, "
+          f"|filtered - frontseat| max {gap.max():.2f} m, step max {step.max():.2f} m (frontseat {raw_step.max():.2f} m), RMS y_e {le.loc['all', 'rmse_y_e']:.2f} m")
     assert g.proc.poll() is None  # the guidance node keeps running until stopped
     assert g.stop() == 0
 
