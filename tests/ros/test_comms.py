@@ -108,6 +108,12 @@ def test_field_mission_completes_through_ros(tmp_path, nodes, frontseat):
     assert raw_step.max() > 3.0, raw_step.max()
     assert step.max() < 1.5 * m.speed * dt + 0.2, step.max()
     assert (a["nav_reason"] == "blending").sum() > 10
+    # ... and freeze_unreliable (the field gains) held AFxTLOS's estimates: a step on an unreliable
+    # position leaves alpha_hat, beta_hat of the next step unchanged, exactly
+    tk, rel = a["tick"].to_numpy(), a["nav_reliable"].to_numpy()
+    bh, ah = a["beta_hat"].to_numpy(), a["alpha_hat"].to_numpy()
+    held = [i for i in range(len(a) - 1) if rel[i] == 0 and tk[i + 1] == tk[i] + 1]
+    assert len(held) >= 10 and all(bh[i + 1] == bh[i] and ah[i + 1] == ah[i] for i in held), held
     gap = np.hypot(a["x"] - a["x_raw"], a["y"] - a["y_raw"])
     print(f"field mission through ROS, typical sensors: {len(a)} active cycles, gps/fix {n_fix}, used "
           f"{dict(fixes.value_counts())}, unreliable {int((a['nav_reliable'] == 0).sum())} cycles, "
