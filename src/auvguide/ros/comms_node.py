@@ -36,9 +36,10 @@ from pathlib import Path
 from types import SimpleNamespace
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rcl_interfaces.msg import ParameterDescriptor
 from nav_msgs.msg import Odometry
+from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
+from sensor_msgs.msg import NavSatFix
 from std_msgs.msg import Float64
 
 from auvguide.backseat.logs import RunLog
@@ -49,7 +50,6 @@ from auvguide.ros.common import (
     QOS, SETPOINT_TOPICS, TOPIC_DEPTH, TOPIC_DIAGNOSTICS, TOPIC_GPS_FIX, TOPIC_HEADING, TOPIC_ODOMETRY, TOPIC_PITCH,
     TOPIC_SPEED, TOPIC_STATUS, navsatfix_msg, odometry_msg,
 )
-from sensor_msgs.msg import NavSatFix
 
 DIAG_KEYS = ("x_e", "y_e", "z_e", "alpha_hat", "beta_hat", "Delta_h", "Delta_v", "aux")
 NAV_KEYS = ("nav_reliable", "nav_reason", "nav_sigma", "nav_offset")

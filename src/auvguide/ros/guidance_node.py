@@ -33,6 +33,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
+from sensor_msgs.msg import NavSatFix
 from std_msgs.msg import Float64
 
 from auvguide.core.errors import ConfigError
@@ -41,7 +42,6 @@ from auvguide.ros.common import (
     QOS, TOPIC_DEPTH, TOPIC_DIAGNOSTICS, TOPIC_GPS_FIX, TOPIC_HEADING, TOPIC_ODOMETRY, TOPIC_PITCH, TOPIC_SPEED,
     TOPIC_STATUS, OdomNED, fix_usable, is_finite, ns_from_stamp, odom_ned, stamp_from_ns,
 )
-from sensor_msgs.msg import NavSatFix
 
 TRIGGERS = ("odometry", "timer")
 READ_ONLY = ("mission", "guidance", "rate_hz", "trigger")
