@@ -78,6 +78,22 @@ def test_gps_jump_blended_impossible_fix_rejected_estimates_held(tmp_path, nodes
         while test_node.node.count_publishers(t) < 1:
             test_node.wait(lambda: False, timeout=0.05)
 
+    def last_counts():
+        with test_node.cond:
+            ds = [diag_values(m) for _, m in test_node.received[TOPIC_DIAGNOSTICS]]
+        return ds[-1] if ds else {}
+
+    # the node's fix subscription matched both ways: NO_FIX probes until its diagnostics count one
+    # (a reliable message sent before the subscriber has matched the writer can be lost)
+    t_end = time.monotonic() + 30
+    while last_counts().get("fixes_received", 0) < 1:
+        assert time.monotonic() < t_end, "the guidance node never received a gps/fix"
+        pub_fix.publish(navsatfix_msg(1, 0.0, 0.0, valid=False))
+        time.sleep(0.1)
+    time.sleep(0.3)  # probes still in flight arrive
+    probes = last_counts()["fixes_received"]
+    assert last_counts()["fixes_ignored"] == probes and "odom_stamp_ns" not in last_counts()
+
     law, params = mission.make_law("afxtlos")
     assert params.freeze_unreliable
     ref = GuidanceRunner(law, mission.waypoints_ned(), mission.make_policy(), params=params)
@@ -160,7 +176,7 @@ def test_gps_jump_blended_impossible_fix_rejected_estimates_held(tmp_path, nodes
     ahead = [k for k, r in fixes.items() if r["gps_stamp_ns"] == 5_000_000 + K_AHEAD + 1_000_000_000]
     assert len(ahead) == 1 and ahead[0] in (K_AHEAD + 1, K_AHEAD + 2) and K_AHEAD not in fixes, sorted(fixes)
     assert len(fixes) == len(SURFACE_FIXES) + 2, sorted(fixes)  # the NO_FIX one was not used
-    assert rows[-1]["fixes_ignored"] == 1 and rows[-1]["fixes_received"] == len(SURFACE_FIXES) + 3
+    assert rows[-1]["fixes_ignored"] == probes + 1 and rows[-1]["fixes_received"] == probes + len(SURFACE_FIXES) + 3
     # (a) the jump: accepted, its correction (metres) taken out of the output and let in over blend_s
     kj = max(k for k in fixes if k < K_BAD)
     assert K_JUMP <= kj <= K_JUMP + 1 and fixes[kj]["gps_fix"] == "accepted"

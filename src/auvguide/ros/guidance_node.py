@@ -247,7 +247,6 @@ class GuidanceNode(Node):
             kv.update({"gps_fix": "accepted" if a.fix.accepted else "rejected", "gps_nis": float(a.fix.nis)})
             if not a.fix.accepted:
                 self.get_logger().warning(f"GPS fix rejected (NIS {a.fix.nis:.1f} > {self.aiding.params.gate_chi2:g})")
-        kv.update({f"fixes_{k}": v for k, v in self.fix_counts.items()})
         return (a.x, a.y, o.z), bool(q.reliable), kv
 
     def _saturation(self, theta_d: float) -> tuple[bool, bool]:
@@ -331,6 +330,8 @@ class GuidanceNode(Node):
                               hardware_id=self.mission.name)
         kv = {"state": self.state, "watchdog": self.watchdog, "law": self.law.name, "step": self.steps,
               "trigger": self.trigger}
+        if self.aiding is not None:  # in every status, so a missing GPS shows before the first step too
+            kv.update({f"fixes_{k}": v for k, v in self.fix_counts.items()})
         if o is not None:
             kv["odom_stamp_ns"] = o.stamp_ns
         if out is not None:
