@@ -49,10 +49,13 @@ def _start_pair(nodes, tmp_path, fs, mission, *comms_ros_args, ts: str = "20"):
 
 
 def test_field_mission_completes_through_ros(tmp_path, nodes, frontseat):
+    """The field mission file (``[navigation] filter = true``) against a frontseat with typical sensors
+    (noisy, biased DVL and compass, GPS at the surface only): the guidance node's filter takes the
+    fixes the communication node forwards on ``gps/fix``, and the mission completes."""
     # lockstep runs as fast as the three processes answer; time scale 1 only governs the simulated
     # frontseat's free-running after 0.5 s (wall) without an $OSD, so a stall of the loaded machine
     # cannot let a command expire
-    fs = frontseat("--lockstep", "--current", "0.1")
+    fs = frontseat("--lockstep", "--current", "0.1", "--sensors", "typical")
     mission = write_mission(tmp_path / "m.toml", law="afxtlos", mode="oms")
     g, c = _start_pair(nodes, tmp_path, fs, mission, "-p", "reply_timeout_s:=2.0", ts="1")
     rc = c.proc.wait(timeout=150)
@@ -78,6 +81,43 @@ def test_field_mission_completes_through_ros(tmp_path, nodes, frontseat):
     assert [e for e in ev if e["event"] == "servo_mode"][0]["source"] == "oms"
     t_done = run.events_of("completed")[0]["t"]
     assert not [e for e in ev if e["event"] == "command_expired" and e["t"] < t_done]
+    # navigation: the filter ran in the guidance node; the log shows what the guidance used
+    from auvguide.backseat.mission import load_mission
+
+    m = load_mission(mission)
+    assert m.navigation.filter and run.meta["nav_filter"] == "guidance_node"
+    assert a["nav_reliable"].notna().all() and set(a["nav_reason"].dropna()) <= {"ok", "blending", "rejected_fix",
+                                                                                  "uncertain"}
+    fixes = a["gps_fix"].dropna()
+    assert (fixes == "accepted").sum() >= 5 and "--sensors" in " ".join(fs.proc.args), fixes.value_counts()
+    # every $GPRMC (1 Hz) went out on gps/fix; the submerged ones (status V, STATUS_NO_FIX) were not used
+    import re
+
+    n_fix = int(re.search(r"gps fixes (\d+)", out).group(1))
+    assert n_fix >= 0.8 * len(run.cycles) / 5 and n_fix > len(fixes) + 10, (n_fix, len(fixes))
+    # the frontseat's lat/lon -> NED with the mission's own frame (exact LTP), as the backseat does
+    assert m.geodesy == "ltp"
+    ne = np.array([m.frame.to_ne(la, lo) for la, lo in zip(a["lat"], a["lon"])])
+    assert np.abs(ne - a[["x_raw", "y_raw"]].to_numpy(float)).max() < 1e-9
+    # the surfacing at the end: the frontseat's own position steps by metres (its dead reckoning
+    # reset to GPS); the position the guidance used never steps (the correction is blended in over
+    # blend_s, the position flagged unreliable meanwhile, so freeze_unreliable holds the estimates)
+    raw_step = np.hypot(np.diff(a["x_raw"]), np.diff(a["y_raw"]))
+    step = np.hypot(np.diff(a["x"]), np.diff(a["y"]))
+    dt = m.driver.period
+    assert raw_step.max() > 3.0, raw_step.max()
+    assert step.max() < 1.5 * m.speed * dt + 0.2, step.max()
+    assert (a["nav_reason"] == "blending").sum() > 10
+    # ... and freeze_unreliable (the field gains) held AFxTLOS's estimates: a step on an unreliable
+    # position leaves alpha_hat, beta_hat of the next step unchanged, exactly
+    tk, rel = a["tick"].to_numpy(), a["nav_reliable"].to_numpy()
+    bh, ah = a["beta_hat"].to_numpy(), a["alpha_hat"].to_numpy()
+    held = [i for i in range(len(a) - 1) if rel[i] == 0 and tk[i + 1] == tk[i] + 1]
+    assert len(held) >= 10 and all(bh[i + 1] == bh[i] and ah[i + 1] == ah[i] for i in held), held
+    gap = np.hypot(a["x"] - a["x_raw"], a["y"] - a["y_raw"])
+    print(f"field mission through ROS, typical sensors: {len(a)} active cycles, gps/fix {n_fix}, used "
+          f"{dict(fixes.value_counts())}, unreliable {int((a['nav_reliable'] == 0).sum())} cycles, "
+          f"|filtered - frontseat| max {gap.max():.2f} m, step max {step.max():.2f} m (frontseat {raw_step.max():.2f} m), RMS y_e {le.loc['all', 'rmse_y_e']:.2f} m")
     assert g.proc.poll() is None  # the guidance node keeps running until stopped
     assert g.stop() == 0
 
