@@ -119,3 +119,26 @@ def test_reference_code_runs_when_a_channel_is_missing_or_the_input_is_bad():
         compute_metrics(_synthetic(), n_waypoints=3, span=Span(start=1e6))
     with pytest.raises(ConfigError, match="fin_limit"):
         compute_metrics(_synthetic(), n_waypoints=3, fin_limit=-1.0)
+
+
+def test_the_record_block_path_gives_the_channel_path_bit_for_bit():
+    # a closed-loop result hands the pass its record block (metrics_pass_block); a plain mapping of
+    # the same channels goes through metrics_pass: every metric must agree to the last bit
+    from auvguide.metrics import compute_metrics
+    from auvguide.metrics.summary import _block_rows
+    from auvguide.scenarios import runner as RN
+    from auvguide.sim.result import SimulationResult
+
+    for scenario, law in (("paper/straight-v1", "afxtlos"), ("tune/lawnmower-v1", "alos")):
+        case = RN.cached_case(scenario, law, {})
+        res = RN.simulate_prepared(case, 5)
+        assert _block_rows(res) is not None  # the block path is the one taken
+        plain = {k: np.array(res[k]) for k in res.channels}
+        assert getattr(SimulationResult(plain), "_block", None) is None
+        kw = dict(n_waypoints=len(case.waypoints), waypoints=case.waypoints, acceptance_radius=case.switching.R,
+                  fin_limit=min(case.autopilot.heading.delta_max, case.autopilot.pitch.delta_max), vehicle=case.vehicle)
+        a = compute_metrics(res, **kw)
+        b = compute_metrics(plain, **kw)
+        assert a.keys() == b.keys()
+        for k in a:
+            assert a[k] == b[k] or (np.isnan(a[k]) and np.isnan(b[k])), k

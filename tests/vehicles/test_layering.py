@@ -1,4 +1,4 @@
-"""Dependencies point one way: core <- paths, environment, vehicles, control <- guidance <- sim <- scenarios...
+"""Dependencies point one way: core <- paths, environment, vehicles, control, navigation <- guidance <- sim <- scenarios...
 
 Checked on the source (every ``import``/``from ... import``, also inside functions) of the lower layers:
 a module of a layer may import only its own layer and the layers below it.
@@ -19,8 +19,9 @@ BELOW = {
     "environment": {"core"},
     "vehicles": {"core"},
     "control": {"core"},
+    "navigation": {"core"},
     "guidance": {"core", "paths", "environment", "vehicles", "control"},
-    "sim": {"core", "paths", "environment", "vehicles", "control", "guidance"},
+    "sim": {"core", "paths", "environment", "vehicles", "control", "navigation", "guidance"},
 }
 
 

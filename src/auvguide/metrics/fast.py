@@ -372,4 +372,19 @@ def metrics_pass(t, k_active, y_e, z_e, u, v, w, psi, U, x, y, z, x_e, beta_hat,
 PASS_CHANNELS = ("t", "k_active", "y_e", "z_e", "u", "v", "w", "psi", "U", "x", "y", "z", "x_e", "beta_hat", "beta",
                  "alpha_hat", "alpha", "psi_d", "theta_d", "delta_r", "delta_s", "n_rpm", "Vc", "betaVc", "w_c")
 
-__all__ = ["metrics_pass", "PASS_CHANNELS", "HAVE_NUMBA"]
+
+@njit
+def metrics_pass_block(block, n, rows, n_waypoints, span_start, span_to_run, thr, crab_u, lim, use_missed, wpts,
+                       acc_R, P, out):
+    """:func:`metrics_pass` on the first ``n`` samples of the rows ``rows`` (the record rows of
+    :data:`PASS_CHANNELS`, in that order) of a read-only C-contiguous channels x samples ``block`` (a
+    closed-loop ``SimulationResult``'s record): the same pass, without building and handing over 25
+    arrays one by one."""
+    return metrics_pass(block[rows[0], :n], block[rows[1], :n], block[rows[2], :n], block[rows[3], :n], block[rows[4], :n],
+                        block[rows[5], :n], block[rows[6], :n], block[rows[7], :n], block[rows[8], :n], block[rows[9], :n],
+                        block[rows[10], :n], block[rows[11], :n], block[rows[12], :n], block[rows[13], :n], block[rows[14], :n],
+                        block[rows[15], :n], block[rows[16], :n], block[rows[17], :n], block[rows[18], :n], block[rows[19], :n],
+                        block[rows[20], :n], block[rows[21], :n], block[rows[22], :n], block[rows[23], :n], block[rows[24], :n],
+                        n_waypoints, span_start, span_to_run, thr, crab_u, lim, use_missed, wpts, acc_R, P, out)
+
+__all__ = ["metrics_pass", "metrics_pass_block", "PASS_CHANNELS", "HAVE_NUMBA"]

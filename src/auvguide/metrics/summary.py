@@ -257,6 +257,29 @@ def compute_metrics(
                               fin_limit, vehicle)
 
 
+_ROWS: dict[tuple, np.ndarray] = {}
+
+
+def _block_rows(result) -> np.ndarray | None:
+    """Record rows of the pass's channels in a closed-loop result's block (None: not usable there)."""
+    from auvguide.metrics.fast import PASS_CHANNELS
+
+    block, n = result._block
+    names = tuple(result.channels)
+    rows = _ROWS.get(names)
+    if rows is None:
+        try:
+            rows = np.array([names.index(c) for c in PASS_CHANNELS], dtype=np.int64)
+        except ValueError:
+            return None
+        rows.flags.writeable = False
+        _ROWS[names] = rows
+    if (not isinstance(block, np.ndarray) or block.dtype != np.float64 or block.ndim != 2 or block.flags.writeable
+            or not block.flags.c_contiguous or not 0 <= n <= block.shape[1] or block.shape[0] != len(names)):
+        return None
+    return rows
+
+
 def _readonly(raw, n: int | None) -> np.ndarray | None:
     a = np.ascontiguousarray(raw, dtype=np.float64)
     if a.ndim != 1 or (n is not None and a.size != n):
@@ -274,13 +297,15 @@ _NO_WAYPOINTS.flags.writeable = False
 def _compute_fast(channels, n_waypoints, span, thr, crab_u, waypoints, acceptance_radius, fin_limit, vehicle):
     """The metrics from one compiled pass (:mod:`auvguide.metrics.fast`), or None when the reference
     code must run: a channel missing or malformed, an input it reports as an error."""
-    from auvguide.metrics.fast import HAVE_NUMBA, PASS_CHANNELS, metrics_pass
+    from auvguide.metrics.fast import HAVE_NUMBA, PASS_CHANNELS, metrics_pass, metrics_pass_block
 
     if not HAVE_NUMBA:  # interpreted, the pass would be slower than the numpy code
         return None
+    packed = getattr(channels, "_block", None)  # a closed-loop result: (its record block, samples)
+    rows = _block_rows(channels) if packed is not None else None
     arrs = []
     n = None
-    for name in PASS_CHANNELS:
+    for name in (() if rows is not None else PASS_CHANNELS):
         try:
             raw = channels[name]
         except (KeyError, IndexError, AttributeError):
@@ -319,7 +344,11 @@ def _compute_fast(channels, n_waypoints, span, thr, crab_u, waypoints, acceptanc
     except ConfigError:
         return None
     out = np.empty(len(METRIC_KEYS))
-    if metrics_pass(*arrs, n_waypoints, span.start, span.end == "run", thr, crab_u, lim, use_missed, wpts, R, P, out):
+    if rows is not None:
+        if metrics_pass_block(packed[0], packed[1], rows, n_waypoints, span.start, span.end == "run", thr, crab_u, lim, use_missed,
+                              wpts, R, P, out):
+            return None
+    elif metrics_pass(*arrs, n_waypoints, span.start, span.end == "run", thr, crab_u, lim, use_missed, wpts, R, P, out):
         return None
     return dict(zip(METRIC_KEYS, out.tolist()))
 

@@ -60,7 +60,7 @@ class SimulationResult:
     options). ``status``: one of :data:`STATUSES`. ``t_complete`` (s): NaN unless completed.
     """
 
-    __slots__ = ("_ch", "meta", "status", "t_complete")
+    __slots__ = ("_ch", "meta", "status", "t_complete", "_block")
 
     def __init__(self, channels: Mapping[str, Any], meta: Mapping[str, Any] | None = None,
                  status: str = "timeout", t_complete: float = math.nan):
@@ -77,6 +77,7 @@ class SimulationResult:
         if status not in STATUSES:
             raise ConfigError("status", f"must be one of {', '.join(STATUSES)}, got {status!r}")
         object.__setattr__(self, "_ch", ch)
+        object.__setattr__(self, "_block", None)
         object.__setattr__(self, "meta", dict(meta or {}))
         object.__setattr__(self, "status", status)
         object.__setattr__(self, "t_complete", float(t_complete))
@@ -96,6 +97,9 @@ class SimulationResult:
         view.flags.writeable = False
         self = object.__new__(cls)
         object.__setattr__(self, "_ch", dict(zip(CHANNELS, view)))
+        full = block.view()  # the whole record (C-contiguous), read-only, and the samples used
+        full.flags.writeable = False
+        object.__setattr__(self, "_block", (full, n) if full.flags.c_contiguous else None)
         object.__setattr__(self, "meta", dict(meta or {}))
         object.__setattr__(self, "status", status)
         object.__setattr__(self, "t_complete", float(t_complete))
