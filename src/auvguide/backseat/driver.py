@@ -507,6 +507,13 @@ class BackseatDriver:
         warm = getattr(self.source, "warm_up", None)
         if warm is not None:
             warm(self.dt)
+        # every other kernel a cycle may call: the navigation filter's and the crab angles' (a cold
+        # compile in the middle of a mission would trip loop_stalled)
+        if self.aiding is not None:
+            self.aiding.warm_up()
+        from auvguide.vehicles.crab import crab_angles
+
+        crab_angles(1.0, 0.1, 0.05, 0.01, 0.02)
         if self.mode == "omp":
             from auvguide.control import heading_pid_step, pitch_pid_step
 

@@ -88,6 +88,18 @@ class NavAiding:
         self.dt = float(dt)
         self.filter: NavFilter | None = None
 
+    def warm_up(self) -> None:
+        """Compile (or load from numba's cache) the filter's kernels on a throw-away filter with these
+        params: a start, predictions, fixes (accepted and rejected), a reset, the quality. A loop with a watchdog calls it before its
+        schedule starts, so that the first prediction or fix of a mission does not stall the loop
+        (a cold compile takes seconds). This object's own filter is untouched."""
+        a = NavAiding(self.params, self.dt)
+        a.step((0.0, 0.0), (1.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+        a.step((0.0, 0.0), (1.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.5, 0.0))
+        a.step((0.0, 0.0), None, (0.0, 0.0, 0.0), (1e6, 0.0))  # coasting, and a rejected fix
+        a.filter.reset((0.0, 0.0))
+        a.filter.quality()
+
     def step(self, p_frontseat, uvw, attitude, gps_ne=None) -> AidedPosition:
         """``p_frontseat``: the frontseat's (n, e) (m); ``uvw``: DVL body velocities (m/s, NaN/None:
         no bottom lock); ``attitude``: (phi, theta, psi) (rad); ``gps_ne``: a new GPS fix (n, e) (m)

@@ -193,12 +193,8 @@ class GuidanceNode(Node):
         wp = self.mission.waypoints_ned()
         r = GuidanceRunner(self.law, wp, self.mission.make_policy(), params=self.params)
         r.update(wp[0] + np.array([1.0, 1.0, 0.5]), self.dt, crab=(0.0, 0.0) if self.law.needs_crab else None)
-        if self.aiding is not None:  # and the filter's (a throw-away one: a start, a prediction, a fix)
-            from auvguide.navigation.aiding import NavAiding
-
-            a = NavAiding(self.aiding.params, self.dt)
-            a.step((0.0, 0.0), (1.0, 0.0, 0.0), (0.0, 0.0, 0.0))
-            a.step((0.0, 0.0), (1.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.5, 0.0))
+        if self.aiding is not None:  # and the filter's (on a throw-away filter)
+            self.aiding.warm_up()
 
     def _on_fix(self, msg: NavSatFix) -> None:
         """A GPS fix: kept (north, east through the mission's frame) until the next step uses it."""
