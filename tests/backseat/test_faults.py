@@ -58,7 +58,7 @@ def _one(events, kind):
 @pytest.mark.slow
 def test_stop_decided_while_the_link_is_down_reaches_the_frontseat_when_it_returns(tmp_path, frontseat):
     # Free-running on the monotonic clock at 5x on both sides (no lockstep). The other limits are
-    # widened so that only the navigation age can trip (they have their own tests). The link is cut at
+    # widened so that only the navigation (or attitude) age can trip (they have their own tests). The link is cut at
     # t = 60 s for 6 s: the position ages, the watchdog trips nav_timeout while the link is down,
     # decides 'stop', and must keep sending it so that it reaches the frontseat once the link is back.
     scale = 5.0
@@ -73,12 +73,20 @@ def test_stop_decided_while_the_link_is_down_reaches_the_frontseat_when_it_retur
     assert res.returncode == 1, res.stdout + res.stderr
     run = load_run(log)
     trip = _one(run.events, "watchdog")
-    assert (trip["reason"], trip["action"]) == ("nav_timeout", "stop")
+    # The cut ages the position ($OSI) and the attitude ($C) together, under the same limit. The frontseat
+    # sends both in each step, $C first; free-running, a read can split the pair across two cycles, and
+    # then the attitude is the older one and trips first (seen in CI under load). Either names the fault.
+    assert trip["action"] == "stop"
+    assert trip["reason"] in ("nav_timeout", "attitude_timeout"), trip
+    age = "nav_age" if trip["reason"] == "nav_timeout" else "att_age"
     # detected within the limit plus one cycle, plus how late the loop woke for that cycle
     row = run.cycles.loc[run.cycles["tick"] == trip["tick"]].iloc[0]
     late = 0.0 if not np.isfinite(row["wake_late"]) else row["wake_late"] * scale
     assert 2.0 < trip["age_s"] <= 2.0 + DT + late + 1e-6, (trip["age_s"], late)
-    assert row["nav_age"] == pytest.approx(trip["age_s"], abs=DT + late)  # the row's age is measured in time
+    assert row[age] == pytest.approx(trip["age_s"], abs=DT + late)  # the row's age is measured in time
+    # the other age is the same cut's: within one cycle (plus the wake delay) of the one that tripped
+    other = row["att_age" if age == "nav_age" else "nav_age"]
+    assert abs(other - trip["age_s"]) <= DT + late + 1e-6, (other, trip["age_s"])
     sends = run.events_of("safe_action")
     assert sends[0]["why"] == "trip" and not sends[0]["written"]  # the link was down when it was decided
     written = [e for e in sends if e["written"]]
