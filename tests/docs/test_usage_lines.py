@@ -4,7 +4,7 @@ The lines are taken from the ``bash``/``sh``/``shell``/``console`` code blocks o
 docs/*.md, in document order (README first), and run one after another with bash in one temporary
 directory, so that a line finds what earlier lines made (``auvguide plot out/curved`` after
 ``auvguide reproduce curved ... --out out/curved``). A line that appears twice runs once. Every line
-must exit 0.
+must exit 0. The backseat walk-through runs in a second lane beside the others (:data:`BACKSEAT_LANE`).
 
 A line runs exactly as written unless one of the RULES below covers it. A rule says what is done
 instead and why; a rule that covers no line fails the test (so the table cannot go stale), and there is
@@ -127,50 +127,88 @@ def test_every_rule_covers_a_line():
             assert r.needle in (ROOT / r.test).read_text(), (r.test, r.needle)
 
 
+#: Lines of the backseat walk-through (a simulated frontseat in the background, the backseat against it at
+#: 5x real time, the analysis of its log). They share no file with the other lines, and the backseat mostly
+#: waits on its 5 Hz clock, so they run in a lane of their own beside the others (the suite's longest test).
+BACKSEAT_LANE = r"\bauvguide (frontseat-sim|backseat)\b|\bauvguide analyze logs/"
+
+
+def plan_lanes() -> dict[str, list[tuple[str, str, Rule | None]]]:
+    """``{lane: [(where, command, rule), ...]}``: every usage line to run, rewritten by its rule, once, in
+    document order within its lane (see :data:`BACKSEAT_LANE`)."""
+    lanes: dict[str, list] = {"main": [], "backseat": []}
+    seen: set[str] = set()
+    for doc, lineno, line in usage_lines():
+        cmd = line
+        rule = rule_for(line)
+        if rule is not None and rule.kind == "elsewhere":
+            continue  # checked by test_every_rule_covers_a_line: the named test runs it
+        if rule is not None and rule.kind == "rewrite":
+            for pat, rep in rule.sub:
+                cmd = re.sub(pat, rep, cmd)
+        # each command of a `a && b` chain runs once: one that ran already (in this directory) is left out
+        body = re.sub(r"\s+#.*$", "", cmd)  # without its comment
+        parts = [p for p in re.split(r"\s*&&\s*", body.strip()) if p]
+        todo = [p for p in parts if " ".join(p.split()) not in seen]
+        if not todo:
+            continue
+        seen.update(" ".join(p.split()) for p in todo)
+        if rule is None or rule.kind != "peer":
+            cmd = " && ".join(todo)
+        lanes["backseat" if re.search(BACKSEAT_LANE, cmd) else "main"].append((f"{doc}:{lineno}", cmd, rule))
+    return lanes
+
+
+def test_the_backseat_lane_shares_no_file_with_the_others():
+    lanes = plan_lanes()
+    assert lanes["backseat"] and lanes["main"]
+    # what the backseat lane writes or reads (its file and directory arguments) is never named by a main-lane line
+    names = {w for _, cmd, _ in lanes["backseat"] for w in re.findall(r"(?:> |--(?:log|mission|out) )(\S+)", cmd)}
+    names |= {w for _, cmd, _ in lanes["backseat"] for w in re.findall(r"analyze (\S+)", cmd)}
+    assert {"mission.toml", "logs/sim1"} <= names, names
+    for where, cmd, _ in lanes["main"]:
+        for n in names:
+            assert not re.search(rf"(^|[\s=>]){re.escape(n)}(/|\s|$)", cmd), (where, n)
+
+
+def _run_lane(lane, tmp_path, env, prelude, port, peers, failures, times):
+    for where, cmd, rule in lane:
+        cmd = cmd.replace(DOC_PORT, f"127.0.0.1:{port}")
+        if rule is not None and rule.kind == "peer":
+            body = re.sub(r"&\s*(#.*)?$", "", cmd)
+            proc = subprocess.Popen(["bash", "-c", prelude + "exec " + body.replace("auvguide ", '"$AUVGUIDE_PY" -m auvguide ', 1)],
+                                    cwd=tmp_path, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                                    text=True, start_new_session=True)
+            peers.append(proc)
+            _wait_port(port, proc)
+            continue
+        t0 = time.monotonic()
+        r = subprocess.run(["bash", "-c", prelude + cmd], cwd=tmp_path, env=env, capture_output=True,
+                           text=True, timeout=900)
+        times.append((time.monotonic() - t0, where))
+        if r.returncode != 0:
+            failures.append(f"{where}: exit {r.returncode} after {time.monotonic() - t0:.0f} s: {cmd}\n"
+                            f"    {r.stderr.strip()[-500:]}")
+
+
 @pytest.mark.slow
 @pytest.mark.timeout(1500)
 def test_every_usage_line_runs_as_written(tmp_path):
+    from concurrent.futures import ThreadPoolExecutor
+
     port = _free_port()
     env = dict(os.environ, MPLBACKEND="Agg", PYTHONPATH=str(SRC) + os.pathsep + os.environ.get("PYTHONPATH", ""),
                AUVGUIDE_PY=sys.executable)
     prelude = 'auvguide() { "$AUVGUIDE_PY" -m auvguide "$@"; }; export -f auvguide; set -o pipefail; '
     peers: list[subprocess.Popen] = []
-    seen: set[str] = set()
-    failures = []
+    failures: list[str] = []
     times: list[tuple[float, str]] = []
     try:
-        for doc, lineno, line in usage_lines():
-            cmd = line.replace(DOC_PORT, f"127.0.0.1:{port}")
-            rule = rule_for(line)
-            if rule is not None and rule.kind == "elsewhere":
-                continue  # checked by test_every_rule_covers_a_line: the named test runs it
-            if rule is not None and rule.kind == "rewrite":
-                for pat, rep in rule.sub:
-                    cmd = re.sub(pat, rep, cmd)
-            # each command of a `a && b` chain runs once: one that ran already (in this directory) is left out
-            body = re.sub(r"\s+#.*$", "", cmd)  # without its comment
-            parts = [p for p in re.split(r"\s*&&\s*", body.strip()) if p]
-            todo = [p for p in parts if " ".join(p.split()) not in seen]
-            if not todo:
-                continue
-            seen.update(" ".join(p.split()) for p in todo)
-            if rule is None or rule.kind != "peer":
-                cmd = " && ".join(todo)
-            if rule is not None and rule.kind == "peer":
-                body = re.sub(r"&\s*(#.*)?$", "", cmd)
-                proc = subprocess.Popen(["bash", "-c", prelude + "exec " + body.replace("auvguide ", '"$AUVGUIDE_PY" -m auvguide ', 1)],
-                                        cwd=tmp_path, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                                        text=True, start_new_session=True)
-                peers.append(proc)
-                _wait_port(port, proc)
-                continue
-            t0 = time.monotonic()
-            r = subprocess.run(["bash", "-c", prelude + cmd], cwd=tmp_path, env=env, capture_output=True,
-                               text=True, timeout=900)
-            times.append((time.monotonic() - t0, f"{doc}:{lineno}"))
-            if r.returncode != 0:
-                failures.append(f"{doc}:{lineno}: exit {r.returncode} after {time.monotonic() - t0:.0f} s: {line}\n"
-                                f"    {r.stderr.strip()[-500:]}")
+        with ThreadPoolExecutor(2) as pool:
+            futs = [pool.submit(_run_lane, lane, tmp_path, env, prelude, port, peers, failures, times)
+                    for lane in plan_lanes().values()]
+            for f in futs:
+                f.result()
     finally:
         for proc in peers:
             if proc.poll() is None:
@@ -183,3 +221,4 @@ def test_every_usage_line_runs_as_written(tmp_path):
     print("slowest usage lines:", ", ".join(f"{w} {t:.0f} s" for t, w in sorted(times, reverse=True)[:6]))
     assert not failures, "usage lines that do not run as written:\n" + "\n".join(failures)
     assert (tmp_path / "out" / "straight" / "results.md").is_file()
+    assert (tmp_path / "logs" / "sim1").is_dir()
