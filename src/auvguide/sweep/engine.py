@@ -165,6 +165,8 @@ def run_sweep(
         store.write_manifest(manifest_for(manifest, len(runs)))
         todo: list[Item] = [(r.run_id, r.law, dict(r.params), r.seed) for r in runs if r.run_id not in finished]
         size = chunksize or auto_chunksize(len(todo), executor.workers)
+        if todo:
+            executor.start()  # before the progress bar's thread (a local pool is then forked)
         progress.start(len(todo), len(runs) - len(todo), executor.description)
         counts = {"ok": 0, "failed": 0, "parts": 0, "timed_out": 0, "errors": {}}
         if todo:

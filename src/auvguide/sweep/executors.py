@@ -24,6 +24,8 @@ Contract of an executor (the engine relies on nothing else):
    with ``can_kill = False`` cannot stop a run: the engine passes the timeout into the call, where a
    watchdog thread gives up the overdue run (:func:`~auvguide.sweep.worker.run_watched`), and it
    gives up a call that has not returned ``call_grace_s`` seconds after the longest it could take.
+8. ``start()`` starts workers whose start is deferred to the first ``submit`` (optional; the engine
+   calls it before it starts threads of its own, so that a local pool can be forked).
 """
 
 from __future__ import annotations
@@ -49,12 +51,49 @@ def available_cores() -> int:
 
 
 def _pool_initializer(sweep_pid: int, slots=None) -> None:
-    # Ctrl-C reaches the whole process group: let only the sweep process handle it.
+    # A forked child inherits the sweep process's Python signal handlers (its SIGTERM flush, for
+    # one): they are the sweep's, never a worker's. Back to the defaults; Ctrl-C reaches the whole
+    # process group, so only the sweep process handles SIGINT.
+    for sig in signal.valid_signals():
+        try:
+            if callable(signal.getsignal(sig)):
+                signal.signal(sig, signal.SIG_DFL)
+        except (OSError, ValueError, TypeError):  # pragma: no cover - a signal Python cannot set
+            pass
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     from auvguide.sweep.worker import install_slot, watch_parent
 
     watch_parent(sweep_pid)
     install_slot(slots)
+
+
+def _started() -> int:
+    """The no-op call :meth:`LocalExecutor.start` submits: it makes the pool start its processes."""
+    return os.getpid()
+
+
+def choose_start_method(requested: str | None = None) -> str:
+    """How a new pool starts its processes: ``requested`` if given, else ``fork`` where the platform has
+    it and this process runs no other Python thread, else ``forkserver`` (``spawn`` where neither exists).
+
+    A forked child starts as a copy of this process: modules imported, scenarios prepared and kernels
+    loaded here are there at once (a pool of a warm process starts in about 0.1 s, against 1.5-3 s with
+    the fork server on 2 cores, docs/sweep.md). ``fork`` is unsafe only when another thread may hold a
+    lock at the moment of the fork (the child would wait on it forever); with one thread no lock is
+    held by anyone else. Threads of C libraries (OpenBLAS) protect themselves with ``pthread_atfork``.
+    A process with threads (a Dask client, a progress monitor, a pool's own manager thread when a
+    broken pool is replaced) gets the fork server, whose children inherit no thread and no lock.
+    """
+    import threading
+
+    methods = mp.get_all_start_methods()
+    if requested is not None:
+        if requested not in methods:
+            raise ConfigError("start_method", f"must be one of {', '.join(methods)}, got {requested!r}")
+        return requested
+    if "fork" in methods and threading.active_count() == 1:
+        return "fork"
+    return "forkserver" if "forkserver" in methods else "spawn"
 
 
 #: Seconds a call may take beyond its bound on an executor that cannot kill (start-up, transfer).
@@ -92,6 +131,9 @@ class Executor:
     def check(self) -> None:
         """Raise :class:`ExecutorLost` if the executor cannot go on (contract 4)."""
 
+    def start(self) -> None:
+        """Start the workers now if starting them is deferred (default: nothing to do)."""
+
     def killed(self, handle) -> bool:
         return False
 
@@ -108,11 +150,13 @@ class Executor:
 class LocalExecutor(Executor):
     """A ``ProcessPoolExecutor`` of ``workers`` processes (default: every core).
 
-    Children start with the ``forkserver`` method where available (``spawn`` elsewhere), so they
-    inherit no threads or locks of the sweep process; they ignore SIGINT and exit when the sweep
-    process dies. ``preload`` names modules (the task's) to import once in the fork server instead of
-    in every worker. A child that dies (segfault, ``os._exit``) breaks the pool: every call in flight
-    then raises ``BrokenProcessPool`` and the next ``submit`` starts a fresh pool.
+    Each pool's children are started as :func:`choose_start_method` says (``start_method`` forces one):
+    forked from this process when it runs no other thread, so they start with what it has loaded,
+    else from the fork server (which imports the worker module and ``preload``, the task's modules,
+    once), so they inherit no threads or locks of the sweep process. They ignore SIGINT, take no
+    signal handler of the sweep process, and exit when the sweep process dies. A child that dies
+    (segfault, ``os._exit``) breaks the pool: every call in flight then raises ``BrokenProcessPool``
+    and the next ``submit`` starts a fresh pool.
 
     Each child writes the run it is running into a shared progress slot
     (:class:`~auvguide.sweep.worker.ProgressSlots`), so :meth:`kill_overdue` can ``SIGKILL`` the
@@ -127,36 +171,70 @@ class LocalExecutor(Executor):
         n = available_cores() if workers is None else workers
         if isinstance(n, bool) or not isinstance(n, int) or n < 1:
             raise ConfigError("workers", f"must be an integer >= 1, got {workers!r}")
+        if start_method is not None:
+            choose_start_method(start_method)  # an unknown method is refused here, not at the first submit
         self.workers = n
-        if start_method is None:
-            start_method = "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
-        self._ctx = mp.get_context(start_method)
-        if start_method == "forkserver":
-            # Imported once in the fork server, inherited by every worker it forks.
-            self._ctx.set_forkserver_preload(["auvguide.sweep.worker", *preload])
+        self._start_method = start_method
+        self._preload = ["auvguide.sweep.worker", *preload]
+        self._ctx = None
+        self.start_method: str | None = None  # of the current pool, once started
         self._pool: cf.ProcessPoolExecutor | None = None
         self._slots = None
         self._generation = 0  # pools started so far; each handle remembers its pool's
         self._killed_generations: set[int] = set()
-        self.description = f"local process pool ({n} workers, {start_method})"
+        self.description = f"local process pool ({n} workers)"
 
     def _new_pool(self) -> cf.ProcessPoolExecutor:
+        import sys
+
         from auvguide.sweep.worker import ProgressSlots
 
+        method = choose_start_method(self._start_method)
+        self._ctx = mp.get_context(method)
+        if method == "forkserver":
+            # Imported once in the fork server, inherited by every worker it forks.
+            self._ctx.set_forkserver_preload(list(self._preload))
+        elif method == "fork":
+            for stream in (sys.stdout, sys.stderr):  # a child must not inherit (and repeat) buffered output
+                try:
+                    stream.flush()
+                except (AttributeError, OSError, ValueError):
+                    pass
+        self.start_method = method
+        self.description = f"local process pool ({self.workers} workers, {method})"
         self._generation += 1
         self._slots = ProgressSlots(self._ctx, self.workers)
         return cf.ProcessPoolExecutor(max_workers=self.workers, mp_context=self._ctx,
                                       initializer=_pool_initializer, initargs=(os.getpid(), self._slots))
 
+    def _pool_submit(self, fn, *args):
+        if self.start_method != "fork":
+            return self._pool.submit(fn, *args)
+        import warnings
+
+        # The pool forks its processes in its first submit. Python 3.12+ warns about a fork in a
+        # process with other OS threads (it counts those of C libraries too); this process was checked
+        # to run no other Python thread (choose_start_method).
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", message=r".*multi-threaded.*fork", category=DeprecationWarning)
+            return self._pool.submit(fn, *args)
+
+    def start(self) -> None:
+        """Start the pool's processes now (the engine calls this before it starts any thread of its own,
+        a progress bar's for one, so that the pool can be forked). Optional: ``submit`` starts it too."""
+        if self._pool is None:
+            self._pool = self._new_pool()
+            self._pool_submit(_started)
+
     def submit(self, fn, *args):
         if self._pool is None:
             self._pool = self._new_pool()
         try:
-            handle = self._pool.submit(fn, *args)
+            handle = self._pool_submit(fn, *args)
         except cf.process.BrokenProcessPool:
             self._pool.shutdown(wait=False, cancel_futures=True)
             self._pool = self._new_pool()
-            handle = self._pool.submit(fn, *args)
+            handle = self._pool_submit(fn, *args)
         handle.auvguide_generation = self._generation
         return handle
 

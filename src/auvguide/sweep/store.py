@@ -197,6 +197,14 @@ class ResultStore:
 
     def unlock(self) -> None:
         if self._lock_fh is not None:
+            try:
+                import fcntl
+
+                # Released explicitly: processes forked while it was held (a local pool's workers)
+                # share the lock's file description, and closing this copy alone would not release it.
+                fcntl.flock(self._lock_fh.fileno(), fcntl.LOCK_UN)
+            except (ImportError, OSError):  # pragma: no cover - Windows: no lock
+                pass
             self._lock_fh.close()
             self._lock_fh = None
 

@@ -154,3 +154,20 @@ def check_overrides(scenario: Any, law: str, overrides: Mapping[str, float]) -> 
 
 
 synthetic_case.check_overrides = check_overrides
+
+
+#: Set by a test in the sweep process before a pool starts; a forked worker sees the value.
+PROBE_MARK: str | None = None
+
+
+def probe_worker() -> dict[str, Any]:
+    """What a pool process inherited: its parent's pid, :data:`PROBE_MARK`, and its SIGTERM and
+    SIGINT dispositions (``"default"``, ``"ignore"`` or ``"handler"``)."""
+    import signal
+
+    def disp(sig) -> str:
+        h = signal.getsignal(sig)
+        return "default" if h == signal.SIG_DFL else "ignore" if h == signal.SIG_IGN else "handler"
+
+    return {"pid": os.getpid(), "ppid": os.getppid(), "mark": PROBE_MARK, "sigterm": disp(signal.SIGTERM),
+            "sigint": disp(signal.SIGINT)}

@@ -190,6 +190,8 @@ def run_tune(spec: TuneSpec, out_dir, executor, *, resume: bool = False, trials:
     summary = TuneSummary(out_dir=out, trials={}, evaluated={}, interrupted={}, wall_time_s=0.0,
                           executor=getattr(executor, "description", type(executor).__name__))
     studies = {}
+    if hasattr(executor, "start"):
+        executor.start()  # a local pool forks now, before any thread of this process exists
     for i, law in enumerate(spec.laws):
         study, n_int = rebuild_study(spec, law, i, records)
         summary.interrupted[law] = n_int
