@@ -122,6 +122,8 @@ def main(argv=None) -> int:
     ap.add_argument("--cost-runs", type=int, default=200, help="runs timed in this process for the per-run cost")
     ap.add_argument("--run-timeout", type=float, default=None, metavar="S", help="per-run timeout (s)")
     ap.add_argument("--no-dask", action="store_true")
+    ap.add_argument("--start-method", choices=("auto", "fork", "forkserver", "spawn"), default="auto",
+                    help="how the local pool starts its processes (auto: fork from this single-threaded process)")
     args = ap.parse_args(argv)
 
     task = DEFAULT_TASK if args.task == "run_case" else SYNTHETIC_TASK
@@ -147,13 +149,19 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory(prefix="bench-sweep-") as tmp:
         tmp = Path(tmp)
         # kernels are in numba's on-disk cache now (the cost runs above compiled or loaded them): the
-        # figure below is a fresh pool's start (fork server, imports, cache loads) plus the sweep
-        # plus the pool's shut-down, as `auvguide sweep` pays it
+        # figure below is a fresh pool's start plus the sweep plus the pool's shut-down. This process
+        # runs no other thread, so by default the pool is forked from it and its workers start with
+        # the kernels it loaded (the library's behaviour for such a process; `auvguide sweep` forks
+        # too, from a process that has not loaded the kernels, so its workers load them: about 1.4 s
+        # more). --start-method forkserver gives the fork server's start (imports and cache loads in
+        # the workers) for comparison.
         t_pool = time.perf_counter()
-        with LocalExecutor(args.workers, preload=[task.split(":")[0]]) as ex:
+        method = None if args.start_method == "auto" else args.start_method
+        with LocalExecutor(args.workers, start_method=method, preload=[task.split(":")[0]]) as ex:
             local = run_sweep(spec, tmp / "local", executor=ex, chunksize=args.chunksize)
+            started = ex.start_method
         t_pool = time.perf_counter() - t_pool
-        report(f"local pool ({args.workers} procs)", local, args.runs, cost, args.workers, tmp / "local")
+        report(f"local pool ({args.workers} procs, {started})", local, args.runs, cost, args.workers, tmp / "local")
         print(f"  {args.runs} runs on the local pool, pool start and shut-down included, kernels cached: "
               f"{t_pool:.2f} s wall ({args.runs / t_pool:.1f} runs/s; run_sweep alone {local.wall_time_s:.2f} s)")
         if args.task == "run_case":
