@@ -4,7 +4,9 @@ The lines are taken from the ``bash``/``sh``/``shell``/``console`` code blocks o
 docs/*.md, in document order (README first), and run one after another with bash in one temporary
 directory, so that a line finds what earlier lines made (``auvguide plot out/curved`` after
 ``auvguide reproduce curved ... --out out/curved``). A line that appears twice runs once. Every line
-must exit 0. The backseat walk-through runs in a second lane beside the others (:data:`BACKSEAT_LANE`).
+must exit 0. The lines run in three lanes at once, which share no file: the backseat walk-through
+(:data:`BACKSEAT_LANE`), the multi-process commands (:data:`POOL_LANE`) and the rest, each lane in
+document order.
 
 A line runs exactly as written unless one of the RULES below covers it. A rule says what is done
 instead and why; a rule that covers no line fails the test (so the table cannot go stale), and there is
@@ -131,12 +133,15 @@ def test_every_rule_covers_a_line():
 #: 5x real time, the analysis of its log). They share no file with the other lines, and the backseat mostly
 #: waits on its 5 Hz clock, so they run in a lane of their own beside the others (the suite's longest test).
 BACKSEAT_LANE = r"\bauvguide (frontseat-sim|backseat)\b|\bauvguide analyze logs/"
+#: Lines of the multi-process commands (the field protocol and its analysis, sweeps, tuning). They share
+#: no file with the single-process reproductions and runs of the main lane, and run in a third lane.
+POOL_LANE = r"\bauvguide (sweep|sweep-report|tune)\b|\bauvguide (reproduce field|analyze out/field)\b"
 
 
 def plan_lanes() -> dict[str, list[tuple[str, str, Rule | None]]]:
     """``{lane: [(where, command, rule), ...]}``: every usage line to run, rewritten by its rule, once, in
     document order within its lane (see :data:`BACKSEAT_LANE`)."""
-    lanes: dict[str, list] = {"main": [], "backseat": []}
+    lanes: dict[str, list] = {"main": [], "backseat": [], "pools": []}
     seen: set[str] = set()
     for doc, lineno, line in usage_lines():
         cmd = line
@@ -155,20 +160,34 @@ def plan_lanes() -> dict[str, list[tuple[str, str, Rule | None]]]:
         seen.update(" ".join(p.split()) for p in todo)
         if rule is None or rule.kind != "peer":
             cmd = " && ".join(todo)
-        lanes["backseat" if re.search(BACKSEAT_LANE, cmd) else "main"].append((f"{doc}:{lineno}", cmd, rule))
+        lane = "backseat" if re.search(BACKSEAT_LANE, cmd) else "pools" if re.search(POOL_LANE, cmd) else "main"
+        lanes[lane].append((f"{doc}:{lineno}", cmd, rule))
     return lanes
 
 
-def test_the_backseat_lane_shares_no_file_with_the_others():
+def _files_named(cmd: str) -> set[str]:
+    """The files and directories a usage line names: redirections, --log/--mission/--out, the
+    spec or scenario file of a command, and the directories it reads."""
+    names = set(re.findall(r"(?:> |--(?:log|mission|out) )(\S+)", cmd))
+    names |= set(re.findall(r"\bauvguide (?:analyze|plot|sweep-report|run|sweep|tune) ([\w./-]+\.toml|out/\S+|logs/\S+)", cmd))
+    names |= {w for w in re.findall(r"(?<![\w/])((?:out|logs)/[\w.-]+)", cmd)}
+    return {n.rstrip("/") for n in names}
+
+
+def test_the_lanes_share_no_file():
     lanes = plan_lanes()
-    assert lanes["backseat"] and lanes["main"]
-    # what the backseat lane writes or reads (its file and directory arguments) is never named by a main-lane line
-    names = {w for _, cmd, _ in lanes["backseat"] for w in re.findall(r"(?:> |--(?:log|mission|out) )(\S+)", cmd)}
-    names |= {w for _, cmd, _ in lanes["backseat"] for w in re.findall(r"analyze (\S+)", cmd)}
-    assert {"mission.toml", "logs/sim1"} <= names, names
-    for where, cmd, _ in lanes["main"]:
-        for n in names:
-            assert not re.search(rf"(^|[\s=>]){re.escape(n)}(/|\s|$)", cmd), (where, n)
+    assert all(lanes.values()), {k: len(v) for k, v in lanes.items()}
+    named = {lane: set().union(*(_files_named(cmd) for _, cmd, _ in lines)) for lane, lines in lanes.items()}
+    assert {"mission.toml", "logs/sim1"} <= named["backseat"], named["backseat"]
+    assert {"k1.toml", "out/k1", "out/field", "tune.toml"} <= named["pools"], named["pools"]
+    assert {"my.toml", "out/curved", "out/straight"} <= named["main"], named["main"]
+    lane_names = list(lanes)
+    for i, a in enumerate(lane_names):
+        for b in lane_names[i + 1:]:
+            for n in named[a]:
+                for m in named[b]:
+                    # the same file, or one inside the other's directory
+                    assert not (n == m or n.startswith(m + "/") or m.startswith(n + "/")), (a, n, b, m)
 
 
 def _run_lane(lane, tmp_path, env, prelude, port, peers, failures, times):
@@ -204,7 +223,7 @@ def test_every_usage_line_runs_as_written(tmp_path):
     failures: list[str] = []
     times: list[tuple[float, str]] = []
     try:
-        with ThreadPoolExecutor(2) as pool:
+        with ThreadPoolExecutor(3) as pool:
             futs = [pool.submit(_run_lane, lane, tmp_path, env, prelude, port, peers, failures, times)
                     for lane in plan_lanes().values()]
             for f in futs:
