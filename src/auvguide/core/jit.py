@@ -106,7 +106,7 @@ def njit(*args: Any, **kwargs: Any) -> Callable:
 
     Defaults: ``cache=True`` (in :func:`cache_dir`), ``nogil=True``; ``fastmath`` is never enabled.
     """
-    opts = {"cache": True, "nogil": True}
+    opts = {"cache": True, "nogil": True, "error_model": "numpy"}
     opts.update(kwargs)
     opts.pop("fastmath", None)
 

@@ -59,15 +59,21 @@ def euler_step_kernel(x, ui, Vc, betaVc, w_c, P, h, x_next, work):
 @njit
 def rk4_step_kernel(x, ui, Vc, betaVc, w_c, P, h, x_next, work):
     """Classic RK4 (MSS ``rk4.m``), inputs and current held over the step. Returns U at ``x``."""
+    # the current is held over the step: its NED components once, not per stage
+    return rk4_step_ned_kernel(x, ui, Vc * math.cos(betaVc), Vc * math.sin(betaVc), w_c, P, h, x_next, work)
+
+
+@njit
+def rk4_step_ned_kernel(x, ui, V_n, V_e, w_c, P, h, x_next, work):
+    """:func:`rk4_step_kernel` with the horizontal current as its NED components
+    ``V_n = Vc cos(betaVc)``, ``V_e = Vc sin(betaVc)`` (m/s), for a loop that keeps them while
+    the current's samples are held over several steps."""
     n = x.shape[0]
     k1 = work[0:n]
     k2 = work[n:2 * n]
     k3 = work[2 * n:3 * n]
     k4 = work[3 * n:4 * n]
     xs = work[4 * n:5 * n]
-    # the current is held over the step: its NED components once, not per stage
-    V_n = Vc * math.cos(betaVc)
-    V_e = Vc * math.sin(betaVc)
     U = remus100_xdot_ned_kernel(x, ui, V_n, V_e, w_c, P, k1)
     for i in range(n):
         xs[i] = x[i] + h / 2 * k1[i]

@@ -67,7 +67,7 @@ from auvguide.navigation.simnav import (NV_DR_LIM, NV_DS_LIM, NV_HOLD_SAT, NV_HO
 from auvguide.paths.segment import SEG_N, track_errors_kernel
 from auvguide.paths.switching import MssAcceptanceSphere, SwitchingPolicy, switch_kernel
 from auvguide.paths.waypoints import Waypoints, segment_kernel
-from auvguide.sim.integrators import METHODS, WORK_N, step_kernel
+from auvguide.sim.integrators import METHOD_RK4, METHODS, WORK_N, rk4_step_ned_kernel, step_kernel
 from auvguide.sim.result import CH, CHANNELS, N_CH, SimulationResult
 from auvguide.vehicles.crab import crab_angles_trig_kernel
 from auvguide.vehicles.remus100 import P_S_IN, Remus100Params
@@ -211,6 +211,16 @@ def closed_loop_kernel(law, lp, s0, wpts, swp, P, cfg, hp, pp, prp, op_psi, op_t
     work = np.empty(WORK_N)
     ui = np.zeros(3)
     seg = np.empty(SEG_N)
+    # the active segment's layout, computed when the segment changes (copied into seg every
+    # guidance tick, so a law that writes into seg cannot change the next tick's segment)
+    seg_k = -1
+    seg_cache = np.empty(SEG_N)
+    # the held current's NED components (an RK4 step's first computation), kept while Vc[i] and
+    # betaVc[i] repeat the previous step's samples
+    cur_vc = math.nan
+    cur_beta = math.nan
+    V_n = 0.0
+    V_e = 0.0
     s = s0.copy()
     s_next = np.empty(s0.shape[0])
     diag = np.zeros(DIAG_N)
@@ -334,7 +344,11 @@ def closed_loop_kernel(law, lp, s0, wpts, swp, P, cfg, hp, pp, prp, op_psi, op_t
             if k >= last and tick_complete < 0:
                 tick_complete = i
                 t_complete = t
-            segment_kernel(wpts, k, seg)
+            if k != seg_k:
+                segment_kernel(wpts, k, seg_cache)
+                seg_k = k
+            for j in range(SEG_N):
+                seg[j] = seg_cache[j]
             if crab_on:
                 crab[0] = alpha
                 crab[1] = beta
@@ -459,7 +473,16 @@ def closed_loop_kernel(law, lp, s0, wpts, swp, P, cfg, hp, pp, prp, op_psi, op_t
         ui[0] = delta_r
         ui[1] = -s_in * delta_s
         ui[2] = n_rpm
-        step_kernel(method, x, ui, Vc[i], betaVc[i], w_c[i], P, h, x_next, work)
+        if method == METHOD_RK4:
+            # (a zero is recomputed every step: -0.0 == 0.0, yet its sign could reach the result)
+            if Vc[i] != cur_vc or betaVc[i] != cur_beta or cur_vc == 0.0 or cur_beta == 0.0:
+                cur_vc = Vc[i]
+                cur_beta = betaVc[i]
+                V_n = cur_vc * math.cos(cur_beta)
+                V_e = cur_vc * math.sin(cur_beta)
+            rk4_step_ned_kernel(x, ui, V_n, V_e, w_c[i], P, h, x_next, work)
+        else:
+            step_kernel(method, x, ui, Vc[i], betaVc[i], w_c[i], P, h, x_next, work)
         ticks_done += 1
         if mss_order and a_tick:
             theta_int = theta_int + dt_a * wrap_scalar(theta - theta_ref)
