@@ -63,6 +63,8 @@ __all__ = [
     "SW_DELAYED",
     "SW_N",
     "switch_kernel",
+    "switch_table_kernel",
+    "segment_table",
     "switch_condition_kernel",
     "segment_kernel",
     "SwitchingPolicy",
@@ -91,12 +93,58 @@ SW_DELAYED = 6  # 1.0: a switch decided in this call takes effect on the next ca
 SW_N = 7
 
 
-@njit
-def switch_condition_kernel(sw, wpts, k, x, y, z):
-    """True when the policy ``sw`` says the vehicle at (x, y, z) has reached the end of segment ``k``.
+# Per-segment geometry of the along-track test (float64 table of N-1 rows, columns GEO_*): what
+# "passed the end" needs of segment k, computed once per run by a loop instead of on every call.
+GEO_CH = 0  # cos(pi_h)
+GEO_SH = 1  # sin(pi_h)
+GEO_CV = 2  # cos(pi_v)
+GEO_SV = 3  # sin(pi_v)
+GEO_L = 4  # 3-D length L_k (m)
+GEO_N = 5
 
-    ``k`` must be a real segment (``0 <= k <= N-2``).
-    """
+# the table of "no table": the geometry is computed on each call
+_NO_TABLE = np.zeros((0, GEO_N))
+
+
+@njit
+def segment_geometry_kernel(wpts, k):
+    """``(cos pi_h, sin pi_h, cos pi_v, sin pi_v, L_k)`` of the real segment ``k`` of ``wpts``."""
+    x0 = wpts[k, 0]
+    y0 = wpts[k, 1]
+    z0 = wpts[k, 2]
+    x1 = wpts[k + 1, 0]
+    y1 = wpts[k + 1, 1]
+    z1 = wpts[k + 1, 2]
+    pi_h, pi_v = path_angles_kernel(x0, y0, z0, x1, y1, z1)
+    L = math.sqrt((x1 - x0) ** 2 + (y1 - y0) ** 2 + (z1 - z0) ** 2)
+    return math.cos(pi_h), math.sin(pi_h), math.cos(pi_v), math.sin(pi_v), L
+
+
+@njit
+def segment_table_kernel(wpts, geo):
+    """Fill ``geo`` (``N-1`` x ``GEO_N``) with :func:`segment_geometry_kernel` of every real segment."""
+    for k in range(wpts.shape[0] - 1):
+        ch, sh, cv, sv, L = segment_geometry_kernel(wpts, k)
+        geo[k, GEO_CH] = ch
+        geo[k, GEO_SH] = sh
+        geo[k, GEO_CV] = cv
+        geo[k, GEO_SV] = sv
+        geo[k, GEO_L] = L
+
+
+def segment_table(wpts) -> np.ndarray:
+    """The ``GEO_*`` table of the ``N x 3`` float64 waypoint array ``wpts`` (for :func:`switch_table_kernel`)."""
+    w = np.ascontiguousarray(wpts, dtype=np.float64)
+    geo = np.empty((max(w.shape[0] - 1, 0), GEO_N))
+    segment_table_kernel(w, geo)
+    return geo
+
+
+@njit
+def switch_condition_table_kernel(sw, wpts, geo, k, x, y, z):
+    """:func:`switch_condition_kernel` with the along-track geometry of segment ``k`` read from the
+    table ``geo`` (:func:`segment_table`), or computed when ``geo`` has no rows. The same numbers
+    either way: the table holds what :func:`segment_geometry_kernel` returns."""
     x1 = wpts[k + 1, 0]
     y1 = wpts[k + 1, 1]
     z1 = wpts[k + 1, 2]
@@ -111,29 +159,35 @@ def switch_condition_kernel(sw, wpts, k, x, y, z):
         if (d < R) if strict else (d <= R):
             return True
     if sw[SW_ALONG] != 0.0:
-        x0 = wpts[k, 0]
-        y0 = wpts[k, 1]
-        z0 = wpts[k, 2]
-        pi_h, pi_v = path_angles_kernel(x0, y0, z0, x1, y1, z1)
+        if geo.shape[0] > k:
+            ch = geo[k, GEO_CH]
+            sh = geo[k, GEO_SH]
+            cv = geo[k, GEO_CV]
+            sv = geo[k, GEO_SV]
+            L = geo[k, GEO_L]
+        else:
+            ch, sh, cv, sv, L = segment_geometry_kernel(wpts, k)
         # x_e exactly as paths.segment.track_errors_kernel computes it
-        a = math.cos(pi_h) * (x - x0) + math.sin(pi_h) * (y - y0)
-        x_e = math.cos(pi_v) * a - math.sin(pi_v) * (z - z0)
-        L = math.sqrt((x1 - x0) ** 2 + (y1 - y0) ** 2 + (z1 - z0) ** 2)
+        a = ch * (x - wpts[k, 0]) + sh * (y - wpts[k, 1])
+        x_e = cv * a - sv * (z - wpts[k, 2])
         if x_e >= L - sw[SW_R_PASS]:
             return True
     return False
 
 
 @njit
-def switch_kernel(sw, wpts, k, pending, x, y, z):
-    """One switching decision: ``(k_new, pending_new)`` (ints); see the module contract.
+def switch_condition_kernel(sw, wpts, k, x, y, z):
+    """True when the policy ``sw`` says the vehicle at (x, y, z) has reached the end of segment ``k``.
 
-    Order within a call: (1) a pending switch from the previous call is applied; (2) unless the
-    path is completed (``k == N-1``) the policy's condition is tested on the (possibly new) active
-    segment; (3) immediate policies switch now, delayed ones return ``pending_new = 1`` and keep
-    the old segment for this call. Immediate policies never test again in a call in which a
-    pending switch was applied, so the index grows by at most one per call.
+    ``k`` must be a real segment (``0 <= k <= N-2``).
     """
+    return switch_condition_table_kernel(sw, wpts, _NO_TABLE, k, x, y, z)
+
+
+@njit
+def switch_table_kernel(sw, wpts, geo, k, pending, x, y, z):
+    """:func:`switch_kernel` with the along-track geometry from the table ``geo`` (:func:`segment_table`;
+    a table without rows: computed on each call). Same decisions as :func:`switch_kernel`."""
     n = wpts.shape[0]
     last = n - 1
     ki = int(k)
@@ -147,11 +201,24 @@ def switch_kernel(sw, wpts, k, pending, x, y, z):
             return ki, 0
     if ki >= last:
         return last, 0
-    if switch_condition_kernel(sw, wpts, ki, x, y, z):
+    if switch_condition_table_kernel(sw, wpts, geo, ki, x, y, z):
         if delayed:
             return ki, 1
         return ki + 1, 0
     return ki, 0
+
+
+@njit
+def switch_kernel(sw, wpts, k, pending, x, y, z):
+    """One switching decision: ``(k_new, pending_new)`` (ints); see the module contract.
+
+    Order within a call: (1) a pending switch from the previous call is applied; (2) unless the
+    path is completed (``k == N-1``) the policy's condition is tested on the (possibly new) active
+    segment; (3) immediate policies switch now, delayed ones return ``pending_new = 1`` and keep
+    the old segment for this call. Immediate policies never test again in a call in which a
+    pending switch was applied, so the index grows by at most one per call.
+    """
+    return switch_table_kernel(sw, wpts, _NO_TABLE, k, pending, x, y, z)
 
 
 def _finite_nonneg(field: str, value, *, positive: bool) -> float:

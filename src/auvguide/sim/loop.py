@@ -65,7 +65,7 @@ from auvguide.navigation import simnav as _nav
 from auvguide.navigation.simnav import (NV_DR_LIM, NV_DS_LIM, NV_HOLD_SAT, NV_HOLD_UNREL, NV_ON, NV_RECOVER, NV_THETA_LIM,
                                         NavSimConfig, nav_record_kernel, nav_tick_kernel)
 from auvguide.paths.segment import SEG_N, track_errors_kernel
-from auvguide.paths.switching import MssAcceptanceSphere, SwitchingPolicy, switch_kernel
+from auvguide.paths.switching import GEO_N, MssAcceptanceSphere, SwitchingPolicy, segment_table_kernel, switch_table_kernel
 from auvguide.paths.waypoints import Waypoints, segment_kernel
 from auvguide.sim.integrators import METHOD_RK4, METHODS, WORK_N, rk4_step_ned_kernel, step_kernel
 from auvguide.sim.result import CH, CHANNELS, N_CH, SimulationResult
@@ -215,6 +215,9 @@ def closed_loop_kernel(law, lp, s0, wpts, swp, P, cfg, hp, pp, prp, op_psi, op_t
     # guidance tick, so a law that writes into seg cannot change the next tick's segment)
     seg_k = -1
     seg_cache = np.empty(SEG_N)
+    # the along-track geometry of every segment for the switching test, once per run
+    geo = np.empty((n_wp - 1, GEO_N))
+    segment_table_kernel(wpts, geo)
     # the held current's NED components (an RK4 step's first computation), kept while Vc[i] and
     # betaVc[i] repeat the previous step's samples
     cur_vc = math.nan
@@ -338,7 +341,7 @@ def closed_loop_kernel(law, lp, s0, wpts, swp, P, cfg, hp, pp, prp, op_psi, op_t
                 # saturation seen since the last guidance tick (GuidanceLaw.step's ``saturated``)
                 sat_h = hold_sat and abs(delta_r) >= nav[NV_DR_LIM]
                 sat_v = hold_sat and (abs(theta_d) >= nav[NV_THETA_LIM] or abs(delta_s) >= nav[NV_DS_LIM])
-            k, pending = switch_kernel(swp, wpts, k, pending, pos[0], pos[1], pos[2])
+            k, pending = switch_table_kernel(swp, wpts, geo, k, pending, pos[0], pos[1], pos[2])
             if switch_ticks[k] < 0.0:
                 switch_ticks[k] = i
             if k >= last and tick_complete < 0:
