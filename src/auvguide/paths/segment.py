@@ -8,8 +8,10 @@ The path frame {p} of the segment from waypoint ``p_k`` to ``p_k1`` is NED rotat
 
 ``y_e > 0``: vehicle to starboard of the path; ``z_e > 0``: vehicle below the path.
 
-Kernel layout of a segment (``SEG_N = 8`` floats), used by every compiled guidance kernel:
-``[x_k, y_k, z_k, x_k1, y_k1, z_k1, pi_h, pi_v]``.
+Kernel layout of a segment (``SEG_N = 12`` floats), used by every compiled guidance kernel:
+``[x_k, y_k, z_k, x_k1, y_k1, z_k1, pi_h, pi_v, cos pi_h, sin pi_h, cos pi_v, sin pi_v]``. The last
+four are the rotation's entries, computed once with the segment (:func:`fill_segment_kernel`) for
+:func:`track_errors_kernel`, which the laws call on every guidance step.
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ import numpy as np
 from auvguide.core.errors import ConfigError
 from auvguide.core.jit import njit
 
-SEG_N = 8
+SEG_N = 12
 
 
 @njit
@@ -42,10 +44,10 @@ def track_errors_kernel(seg, x, y, z):
     dx = x - seg[0]
     dy = y - seg[1]
     dz = z - seg[2]
-    ch = math.cos(seg[6])
-    sh = math.sin(seg[6])
-    cv = math.cos(seg[7])
-    sv = math.sin(seg[7])
+    ch = seg[8]  # cos(pi_h), sin(pi_h), cos(pi_v), sin(pi_v) of fill_segment_kernel
+    sh = seg[9]
+    cv = seg[10]
+    sv = seg[11]
     a = ch * dx + sh * dy
     x_e = cv * a - sv * dz
     y_e = -sh * dx + ch * dy
@@ -65,6 +67,10 @@ def fill_segment_kernel(seg, x0, y0, z0, x1, y1, z1):
     seg[5] = z1
     seg[6] = pi_h
     seg[7] = pi_v
+    seg[8] = math.cos(pi_h)
+    seg[9] = math.sin(pi_h)
+    seg[10] = math.cos(pi_v)
+    seg[11] = math.sin(pi_v)
 
 
 @dataclass(frozen=True)
