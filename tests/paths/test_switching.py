@@ -21,7 +21,9 @@ from auvguide.paths.switching import (
     SwitchState,
     WaypointSwitcher,
     make_policy,
+    segment_table,
     switch_kernel,
+    switch_table_kernel,
 )
 from auvguide.paths.waypoints import Waypoints
 from tests.conftest import mss_csv
@@ -193,6 +195,37 @@ def test_compiled_and_interpreted_kernels_agree():
             pend = int(rng.integers(0, 2))
             p = rng.uniform(-10, 110, 3)
             assert tuple(switch_kernel(sw, wpts, k, pend, *p)) == tuple(pyk(sw, wpts, k, pend, *p))
+
+
+def test_table_kernel_decides_as_the_kernel_bit_for_bit():
+    """The loop's switching reads the along-track geometry from a table made once per run; every
+    decision equals the per-call kernel's, including positions on the "passed the end" boundary."""
+    rng = np.random.default_rng(11)
+    wp = Waypoints([[0, 0, 0], [-5, 50, 2.5], [-25, 150, 25], [0, 240, 25], [25, 325, 12.5], [12.5, 450, 2.5]])
+    wpts = wp.to_kernel()
+    geo = segment_table(wpts)
+    assert geo.shape == (wp.n - 1, 5)
+    for k in range(wp.n - 1):  # the table holds the segment's rotation entries and length
+        seg = wp.segment(k)
+        assert tuple(geo[k]) == (math.cos(seg.pi_h), math.sin(seg.pi_h), math.cos(seg.pi_v), math.sin(seg.pi_v),
+                                 math.sqrt(sum((wpts[k + 1] - wpts[k]) ** 2)))
+    no_table = np.zeros((0, 5))
+    n_switch = 0
+    for cls in POLICIES.values():
+        sw = cls(R=4.0).to_kernel()
+        for _ in range(400):
+            k = int(rng.integers(0, wp.n))
+            pend = int(rng.integers(0, 2))
+            j = min(k + 1, wp.n - 1)
+            if rng.random() < 0.5:  # near the end of the active segment, where the tests decide
+                p = wpts[j] + rng.normal(0.0, 5.0, 3)
+            else:
+                p = rng.uniform(-50, 500, 3)
+            want = tuple(switch_kernel(sw, wpts, k, pend, *p))
+            assert tuple(switch_table_kernel(sw, wpts, geo, k, pend, *p)) == want
+            assert tuple(switch_table_kernel(sw, wpts, no_table, k, pend, *p)) == want
+            n_switch += want[0] != max(k, 0) or want[1] != 0
+    assert n_switch > 200  # both outcomes were exercised
 
 
 # ---------------------------------------------------------------- properties

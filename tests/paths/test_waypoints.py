@@ -66,6 +66,8 @@ def test_segment_kernel_matches_segment_objects_and_extension():
         segment_kernel(wp.to_kernel(), k, seg)
         np.testing.assert_array_equal(seg, wp.segment(k).to_kernel())
         np.testing.assert_array_equal(seg, wp.segment_layout(k))
+        # the rotation entries stored with the segment are the cos/sin of its angles, to the bit
+        assert tuple(seg[8:12]) == (math.cos(seg[6]), math.sin(seg[6]), math.cos(seg[7]), math.sin(seg[7]))
     # extension: starts at the last waypoint, last horizontal bearing, level (pi_v = 0), 1e10 m long
     ext = wp.segment(wp.n - 1)
     assert ext.extension and ext.index == 3

@@ -174,3 +174,24 @@ def test_current_cache_gives_the_runs_drawn_afresh_and_is_not_written():
         run_plan(plan, current=(cur[0], cur[1]))
     with pytest.raises(ConfigError, match="current"):
         run_plan(plan, current=(cur[0][:-1], cur[1], cur[2]))
+
+
+def test_rk4_step_from_the_current_s_ned_components_equals_the_step_from_speed_and_direction():
+    """The loop keeps ``(Vc cos betaVc, Vc sin betaVc)`` while the held current repeats and steps
+    with ``rk4_step_ned_kernel``; that step is ``rk4_step_kernel``'s to the bit, signed zeros included."""
+    from auvguide.sim.integrators import WORK_N, rk4_step_kernel, rk4_step_ned_kernel
+    from auvguide.vehicles.remus100 import Remus100Params
+
+    rng = np.random.default_rng(5)
+    P = Remus100Params().to_kernel()
+    for i in range(300):
+        x = np.concatenate([rng.normal([1.5, 0, 0, 0, 0, 0], [0.5, 0.2, 0.2, 0.05, 0.05, 0.05]),
+                            rng.normal(0, 50, 3), rng.normal(0, [0.1, 0.2, 3.0])])
+        ui = np.array([rng.uniform(-0.4, 0.4), rng.uniform(-0.4, 0.4), rng.uniform(0, 1525)])
+        Vc = [0.0, -0.0, float(rng.uniform(0, 1))][i % 3]
+        beta = [0.0, -0.0, float(rng.uniform(-4, 4))][(i // 3) % 3]
+        a, b = np.empty(12), np.empty(12)
+        Ua = rk4_step_kernel(x, ui, Vc, beta, 0.3, P, 0.05, a, np.empty(WORK_N))
+        Ub = rk4_step_ned_kernel(x, ui, Vc * math.cos(beta), Vc * math.sin(beta), 0.3, P, 0.05, b, np.empty(WORK_N))
+        assert Ua == Ub
+        assert a.tobytes() == b.tobytes()

@@ -6,7 +6,13 @@ before ``auvguide`` is imported, :func:`njit` returns the plain Python function,
 source runs interpreted. Tests use that to check that the compiled and the interpreted paths agree.
 
 Kernels are compiled with ``cache=True`` and without ``fastmath``, so compiled results follow IEEE
-semantics like the interpreted ones.
+semantics like the interpreted ones, and with ``error_model="numpy"``: a floating-point division
+is the machine's IEEE division, without the zero-divisor test and branch that numba's default
+(``"python"``) adds to every division to raise ``ZeroDivisionError``. The results of every
+division by a non-zero number are the same bit for bit (the loop runs about 5 % faster); a division
+by zero gives +-inf or nan where the interpreted code raises. Validated inputs never divide by zero
+in the kernels; a state that does becomes non-finite, which the closed loop reports as divergence
+and the backseat and ROS nodes as a non-finite command (``guidance_failed``).
 
 **Where the cache lives, and why not next to each module.** numba keys a cached function on its own
 source file only: a kernel that calls a kernel of another file (the closed loop calls the REMUS 100
@@ -104,7 +110,8 @@ def _prune(base: str, keep: str) -> None:
 def njit(*args: Any, **kwargs: Any) -> Callable:
     """Decorate a kernel: ``@njit`` or ``@njit(cache=False)``.
 
-    Defaults: ``cache=True`` (in :func:`cache_dir`), ``nogil=True``; ``fastmath`` is never enabled.
+    Defaults: ``cache=True`` (in :func:`cache_dir`), ``nogil=True``, ``error_model="numpy"`` (see the
+    module docstring); ``fastmath`` is never enabled.
     """
     opts = {"cache": True, "nogil": True, "error_model": "numpy"}
     opts.update(kwargs)
