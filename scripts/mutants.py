@@ -130,6 +130,15 @@ MUTANTS = (
            'keep = get("u") >= crab_u if crab_u > 0.0 else', 'keep = get("u") >= 0.0 if crab_u > 0.0 else', (NUMBERS, FAST)),
     Mutant("M5", "metric span ends 400 samples (40 s) before completion", "src/auvguide/metrics/summary.py",
            "        stop = i_c  # the samples before", "        stop = i_c - 400  # the samples before", (NUMBERS, FAST)),
+    # --- what the loop computes once instead of every step (fifth speed round)
+    Mutant("L1", "switching table: every segment's length is the first segment's", "src/auvguide/paths/switching.py",
+           "            L = geo[k, GEO_L]\n", "            L = geo[0, GEO_L]\n", (SWITCH,), True),
+    Mutant("L2", "segment layout: sin(pi_v) stored as sin(pi_h)", "src/auvguide/paths/segment.py",
+           "    seg[9] = math.sin(pi_h)\n", "    seg[9] = math.sin(pi_v)\n", ("tests/paths/test_waypoints.py", LAWS), True),
+    Mutant("L3", "loop: the held current's NED components kept when only the direction changes", "src/auvguide/sim/loop.py",
+           " or beta_bits[i] != beta_bits[cur_k]:", ":", ("tests/sim/test_fast_paths.py",), True),
+    Mutant("L4", "loop: the segment layout never refilled after the first segment", "src/auvguide/sim/loop.py",
+           "            if k != seg_k:\n", "            if seg_k < 0:\n", ("tests/sim/test_loop.py",)),
 )
 
 

@@ -195,3 +195,36 @@ def test_rk4_step_from_the_current_s_ned_components_equals_the_step_from_speed_a
         Ub = rk4_step_ned_kernel(x, ui, Vc * math.cos(beta), Vc * math.sin(beta), 0.3, P, 0.05, b, np.empty(WORK_N))
         assert Ua == Ub
         assert a.tobytes() == b.tobytes()
+
+
+@pytest.mark.parametrize("order", ["sampled", "mss"])
+def test_every_loop_step_is_one_rk4_step_from_its_recorded_state_and_current(order):
+    """The loop keeps the current's NED components while the held samples repeat bit for bit, and
+    the active segment while it does not change. Recorded every step, each state must be exactly one
+    ``rk4_step_kernel`` (which takes ``cos``/``sin`` afresh) from the previous recorded state, input
+    and current; the current here holds its samples for 1-3 steps and flips the sign of zeros."""
+    from auvguide.sim.integrators import WORK_N, rk4_step_kernel
+    from auvguide.sim.loop import SimConfig, prepare_loop, run_plan
+    from auvguide.vehicles.remus100 import Remus100Params
+
+    wpts = [[0, 0, 0], [-5, 50, 2.5], [-25, 150, 25], [0, 240, 25]]
+    cfg = SimConfig(t_max=40.0, run_on=None, record_every=1, order=order)
+    plan = prepare_loop(wpts, "tvld-afxtlos", config=cfg)
+    n = plan.n_ticks
+    rng = np.random.default_rng(9)
+    held = np.repeat(np.arange(n), rng.integers(1, 4, n))[:n]  # sample index per tick: held 1-3 ticks
+    vals_v = rng.choice([0.0, -0.0, 0.3, 0.5], n)
+    vals_b = rng.choice([0.0, -0.0, 2.6, -1.0], n)
+    Vc = np.ascontiguousarray(vals_v[held])
+    beta = np.ascontiguousarray(vals_b[held])
+    w_c = np.full(n, 0.2)
+    r = run_plan(plan, current=(Vc, beta, w_c))
+    assert r.meta["steps"] >= 700
+    names = ["u", "v", "w", "p", "q", "r", "x", "y", "z", "phi", "theta", "psi"]
+    X = np.stack([r[c] for c in names], axis=1)
+    P = Remus100Params().to_kernel()
+    work, x_next = np.empty(WORK_N), np.empty(12)
+    for i in range(r.meta["steps"] - 1):
+        ui = np.array([r["delta_r"][i], -r["delta_s"][i], r["n_rpm"][i]])
+        rk4_step_kernel(np.ascontiguousarray(X[i]), ui, Vc[i], beta[i], w_c[i], P, plan.h, x_next, work)
+        assert x_next.tobytes() == X[i + 1].tobytes(), i

@@ -219,9 +219,11 @@ def closed_loop_kernel(law, lp, s0, wpts, swp, P, cfg, hp, pp, prp, op_psi, op_t
     geo = np.empty((n_wp - 1, GEO_N))
     segment_table_kernel(wpts, geo)
     # the held current's NED components (an RK4 step's first computation), kept while Vc[i] and
-    # betaVc[i] repeat the previous step's samples
-    cur_vc = math.nan
-    cur_beta = math.nan
+    # betaVc[i] repeat, bit for bit, the samples they were computed from (tick cur_k): compared as
+    # int64 views, so a -0.0 after a 0.0 counts as a new sample
+    Vc_bits = Vc.view(np.int64)
+    beta_bits = betaVc.view(np.int64)
+    cur_k = -1
     V_n = 0.0
     V_e = 0.0
     s = s0.copy()
@@ -477,12 +479,10 @@ def closed_loop_kernel(law, lp, s0, wpts, swp, P, cfg, hp, pp, prp, op_psi, op_t
         ui[1] = -s_in * delta_s
         ui[2] = n_rpm
         if method == METHOD_RK4:
-            # (a zero is recomputed every step: -0.0 == 0.0, yet its sign could reach the result)
-            if Vc[i] != cur_vc or betaVc[i] != cur_beta or cur_vc == 0.0 or cur_beta == 0.0:
-                cur_vc = Vc[i]
-                cur_beta = betaVc[i]
-                V_n = cur_vc * math.cos(cur_beta)
-                V_e = cur_vc * math.sin(cur_beta)
+            if cur_k < 0 or Vc_bits[i] != Vc_bits[cur_k] or beta_bits[i] != beta_bits[cur_k]:
+                cur_k = i
+                V_n = Vc[i] * math.cos(betaVc[i])
+                V_e = Vc[i] * math.sin(betaVc[i])
             rk4_step_ned_kernel(x, ui, V_n, V_e, w_c[i], P, h, x_next, work)
         else:
             step_kernel(method, x, ui, Vc[i], betaVc[i], w_c[i], P, h, x_next, work)
