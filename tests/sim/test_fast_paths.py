@@ -228,3 +228,43 @@ def test_every_loop_step_is_one_rk4_step_from_its_recorded_state_and_current(ord
         ui = np.array([r["delta_r"][i], -r["delta_s"][i], r["n_rpm"][i]])
         rk4_step_kernel(np.ascontiguousarray(X[i]), ui, Vc[i], beta[i], w_c[i], P, plan.h, x_next, work)
         assert x_next.tobytes() == X[i + 1].tobytes(), i
+
+
+def test_run_case_from_the_record_block_equals_the_metrics_of_the_full_result():
+    """run_case goes from the compiled loop's record block straight to the metrics pass (no result
+    object, no metadata); its metrics equal case_metrics of simulate_prepared's full result, bit for
+    bit, for every law on a straight, a curved and a lawnmower case, with and without overrides."""
+    import json
+
+    from auvguide.scenarios import runner
+    from auvguide.sim.loop import run_plan_block
+
+    n = 0
+    for scenario in ("paper/straight-v1", "paper/curved-v1", "tune/lawnmower-v1"):
+        for law in ("afxtlos", "alos", "fxtlos", "tvld-afxtlos", "ilos", "los"):
+            for ov in ({}, {"current.speed_m_s": 0.9, "switching.radius_m": 3.0}):
+                case = runner.cached_case(scenario, law, ov)
+                assert runner._case_block_metrics(case)  # the block path is the one taken
+                for seed in (0, 5):
+                    got = runner.run_case(scenario, law, ov, seed)
+                    res = runner.simulate_prepared(case, seed)
+                    want = runner.case_metrics(case, res)
+                    want["diverged"] = 1.0 if res.status == "diverged" else 0.0
+                    assert json.dumps(got, sort_keys=True) == json.dumps(want, sort_keys=True), (scenario, law, ov, seed)
+                    rec, n_rec, status = run_plan_block(case.plan, runner._current_series(case.plan, seed))
+                    assert status == res.status and n_rec == len(res["t"]) and not rec.flags.writeable
+                    for j, name in enumerate(res.channels):
+                        assert rec[j, :n_rec].tobytes() == res[name].tobytes(), name
+                    n += 1
+    assert n == 72
+
+
+def test_run_case_with_the_navigation_mode_takes_the_full_path():
+    from auvguide.scenarios import runner
+
+    doc = runner.scenario_to_doc(runner._base_scenario("paper/straight-v1"))
+    doc["navigation"] = {"enabled": True}
+    case = runner.cached_case(doc, "afxtlos", {})
+    assert case.plan.navigation is not None and runner._case_block_metrics(case) is False
+    m = runner.run_case(doc, "afxtlos", {}, 1)
+    assert "nav_horizontal_error_mean_m" in m and m["diverged"] == 0.0

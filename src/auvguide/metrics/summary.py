@@ -294,30 +294,9 @@ _NO_WAYPOINTS = np.zeros((2, 3))
 _NO_WAYPOINTS.flags.writeable = False
 
 
-def _compute_fast(channels, n_waypoints, span, thr, crab_u, waypoints, acceptance_radius, fin_limit, vehicle):
-    """The metrics from one compiled pass (:mod:`auvguide.metrics.fast`), or None when the reference
-    code must run: a channel missing or malformed, an input it reports as an error."""
-    from auvguide.metrics.fast import HAVE_NUMBA, PASS_CHANNELS, metrics_pass, metrics_pass_block
-
-    if not HAVE_NUMBA:  # interpreted, the pass would be slower than the numpy code
-        return None
-    packed = getattr(channels, "_block", None)  # a closed-loop result: (its record block, samples)
-    rows = _block_rows(channels) if packed is not None else None
-    arrs = []
-    n = None
-    for name in (() if rows is not None else PASS_CHANNELS):
-        try:
-            raw = channels[name]
-        except (KeyError, IndexError, AttributeError):
-            return None
-        try:
-            a = _readonly(raw, n)
-        except (TypeError, ValueError):
-            return None
-        if a is None:
-            return None
-        n = a.size
-        arrs.append(a)
+def _fast_params(n_waypoints, span, thr, crab_u, waypoints, acceptance_radius, fin_limit, vehicle):
+    """The compiled pass's arguments after the channels: ``(n_waypoints, span_start, span_to_run, thr,
+    crab_u, lim, use_missed, wpts, R, P)``, or None when the reference code must decide."""
     use_missed = waypoints is not None and acceptance_radius is not None
     wpts, R = _NO_WAYPOINTS, 1.0
     if use_missed:
@@ -343,14 +322,87 @@ def _compute_fast(channels, n_waypoints, span, thr, crab_u, waypoints, acceptanc
         _, P = _vehicle_vector(vehicle)
     except ConfigError:
         return None
+    return (n_waypoints, span.start, span.end == "run", thr, crab_u, lim, use_missed, wpts, R, P)
+
+
+def _compute_fast(channels, n_waypoints, span, thr, crab_u, waypoints, acceptance_radius, fin_limit, vehicle):
+    """The metrics from one compiled pass (:mod:`auvguide.metrics.fast`), or None when the reference
+    code must run: a channel missing or malformed, an input it reports as an error."""
+    from auvguide.metrics.fast import HAVE_NUMBA, PASS_CHANNELS, metrics_pass, metrics_pass_block
+
+    if not HAVE_NUMBA:  # interpreted, the pass would be slower than the numpy code
+        return None
+    packed = getattr(channels, "_block", None)  # a closed-loop result: (its record block, samples)
+    rows = _block_rows(channels) if packed is not None else None
+    arrs = []
+    n = None
+    for name in (() if rows is not None else PASS_CHANNELS):
+        try:
+            raw = channels[name]
+        except (KeyError, IndexError, AttributeError):
+            return None
+        try:
+            a = _readonly(raw, n)
+        except (TypeError, ValueError):
+            return None
+        if a is None:
+            return None
+        n = a.size
+        arrs.append(a)
+    args = _fast_params(n_waypoints, span, thr, crab_u, waypoints, acceptance_radius, fin_limit, vehicle)
+    if args is None:
+        return None
     out = np.empty(len(METRIC_KEYS))
     if rows is not None:
-        if metrics_pass_block(packed[0], packed[1], rows, n_waypoints, span.start, span.end == "run", thr, crab_u, lim, use_missed,
-                              wpts, R, P, out):
+        if metrics_pass_block(packed[0], packed[1], rows, *args, out):
             return None
-    elif metrics_pass(*arrs, n_waypoints, span.start, span.end == "run", thr, crab_u, lim, use_missed, wpts, R, P, out):
+    elif metrics_pass(*arrs, *args, out):
         return None
     return dict(zip(METRIC_KEYS, out.tolist()))
+
+
+def block_metrics(*, n_waypoints: int, span: Span | None = None, settling_threshold: float = 1.0, waypoints=None,
+                  acceptance_radius: float | None = None, crab_min_surge: float = 1.0, fin_limit: float | None = None,
+                  vehicle=None):
+    """:func:`compute_metrics` with these arguments, prepared once for the record blocks of many closed-loop
+    runs: a function ``(block, n) -> dict | None`` of a read-only C-contiguous ``(N_CH, >= n)`` record
+    block (``sim.result.CHANNELS`` rows; its first ``n`` samples). It runs the same compiled pass on the
+    same numbers as ``compute_metrics(SimulationResult.from_record(block, n), ...)`` and returns the same
+    dictionary; None when that pass leaves the decision to the reference code (then call
+    :func:`compute_metrics`). Returns None instead of a function when the pass is not available
+    (interpreted mode) or the arguments need the reference code; invalid arguments raise as in
+    :func:`compute_metrics`."""
+    from auvguide.metrics.fast import HAVE_NUMBA, PASS_CHANNELS, metrics_pass_block
+    from auvguide.sim.result import CHANNELS
+
+    span = Span() if span is None else span
+    if not isinstance(span, Span):
+        raise ConfigError("span", f"must be a Span, got {type(span).__name__}")
+    if isinstance(n_waypoints, bool) or not isinstance(n_waypoints, (int, np.integer)) or n_waypoints < 2:
+        raise ConfigError("n_waypoints", f"must be an integer >= 2, got {n_waypoints!r}")
+    thr = float(settling_threshold)
+    crab_u = float(crab_min_surge)
+    if not (math.isfinite(crab_u) and crab_u >= 0.0):
+        raise ConfigError("crab_min_surge", f"must be finite and >= 0 (m/s), got {crab_min_surge!r}")
+    if not (math.isfinite(thr) and thr > 0.0):
+        raise ConfigError("settling_threshold", f"must be finite and > 0, got {settling_threshold!r}")
+    if not HAVE_NUMBA:
+        return None
+    args = _fast_params(int(n_waypoints), span, thr, crab_u, waypoints, acceptance_radius, fin_limit, vehicle)
+    if args is None:
+        return None
+    rows = np.array([CHANNELS.index(c) for c in PASS_CHANNELS], dtype=np.int64)
+    rows.flags.writeable = False
+    keys = METRIC_KEYS
+    n_keys = len(keys)
+
+    def metrics(block, n):
+        out = np.empty(n_keys)
+        if metrics_pass_block(block, n, rows, *args, out):
+            return None
+        return dict(zip(keys, out.tolist()))
+
+    return metrics
 
 
 def _compute_reference(channels, n_waypoints, span, thr, crab_u, waypoints, acceptance_radius, fin_limit, vehicle):
@@ -499,4 +551,4 @@ def _compute_reference(channels, n_waypoints, span, thr, crab_u, waypoints, acce
     return out
 
 
-__all__ = ["Span", "compute_metrics", "completion_index", "METRIC_KEYS", "ENERGY_KEYS", "SPAN_ENDS"]
+__all__ = ["Span", "compute_metrics", "block_metrics", "completion_index", "METRIC_KEYS", "ENERGY_KEYS", "SPAN_ENDS"]

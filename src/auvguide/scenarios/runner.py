@@ -296,11 +296,25 @@ def _base_scenario(scenario) -> Scenario:
     return s
 
 
+_IDS: list = []
+
+
+def _catalogue_ids() -> frozenset:
+    """The catalogue's ids, read once per process (the package's own files)."""
+    if not _IDS:
+        from auvguide.scenarios.catalogue import scenario_ids
+
+        _IDS.append(frozenset(scenario_ids()))
+    return _IDS[0]
+
+
 def _scenario_key(scenario) -> tuple | None:
     """The id (or a file's path, size and mtime), or the content of a TOML dict; None if not
     cacheable."""
     if isinstance(scenario, (str, Path)):
         sc = str(scenario)
+        if isinstance(scenario, str) and sc in _catalogue_ids():
+            return ("id", sc)  # load_scenario resolves a catalogue id before any file of that name
         try:
             st = os.stat(sc)
             head: tuple = ("file", os.path.abspath(sc), st.st_size, st.st_mtime_ns)
@@ -322,10 +336,13 @@ def _case_key(scenario, law, overrides) -> tuple | None:
     head = _scenario_key(scenario)
     if head is None:
         return None
-    try:
-        ov = json.dumps(dict(overrides or {}), sort_keys=True, default=repr)
-    except (TypeError, ValueError):
-        return None
+    if not overrides:
+        ov = "{}"  # what json.dumps gives for no overrides
+    else:
+        try:
+            ov = json.dumps(dict(overrides), sort_keys=True, default=repr)
+        except (TypeError, ValueError):
+            return None
     return (*head, law, ov)
 
 
@@ -355,16 +372,39 @@ CURRENT_CACHE_SIZE = 32
 CURRENT_CACHE_MAX_TICKS = 100_000
 
 
+# an int per (current model, grid) seen in this process, so that a run's cache key is two ints
+# (hashing the model's dataclass on every run was part of the per-run cost); by plan identity
+_GRID_TOKENS: dict[tuple, int] = {}
+GRID_TOKENS_MAX = 4096
+_PLAN_TOKENS: "OrderedDict[int, tuple]" = OrderedDict()
+
+
+def _grid_token(plan) -> int | None:
+    hit = _PLAN_TOKENS.get(id(plan))
+    if hit is not None and hit[0] is plan:
+        return hit[1]
+    key = (plan.current, plan.n_ticks, plan.h)
+    if len(_GRID_TOKENS) >= GRID_TOKENS_MAX:  # start again: no cached series may keep an old token
+        _GRID_TOKENS.clear()
+        _PLAN_TOKENS.clear()
+        _CURRENTS.clear()
+    try:
+        tok = _GRID_TOKENS.setdefault(key, len(_GRID_TOKENS))
+    except TypeError:  # an unhashable model: not cached
+        tok = None
+    _PLAN_TOKENS[id(plan)] = (plan, tok)
+    while len(_PLAN_TOKENS) > CASE_CACHE_SIZE:
+        _PLAN_TOKENS.popitem(last=False)
+    return tok
+
+
 def _current_series(plan, seed: int) -> tuple:
     from auvguide.sim.loop import sample_current
 
-    key = (plan.current, plan.n_ticks, plan.h, seed)
-    try:
-        hash(key)
-    except TypeError:
-        key = None
-    if key is None or plan.n_ticks > CURRENT_CACHE_MAX_TICKS:
+    tok = _grid_token(plan)
+    if tok is None or plan.n_ticks > CURRENT_CACHE_MAX_TICKS:
         return sample_current(plan, np.random.default_rng(seed))
+    key = (tok, seed)
     cur = _CURRENTS.get(key)
     if cur is None:
         cur = _CURRENTS[key] = sample_current(plan, np.random.default_rng(seed))
@@ -429,10 +469,49 @@ def case_metrics(case: PreparedCase, result) -> dict[str, float]:
     return m
 
 
+# per prepared case (by identity): the metrics pass prepared for its record blocks, or False when
+# run_case takes the general path (navigation mode, interpreted mode)
+_BLOCK_METRICS: "OrderedDict[int, tuple]" = OrderedDict()
+
+
+def _case_block_metrics(case: PreparedCase):
+    hit = _BLOCK_METRICS.get(id(case))
+    if hit is not None and hit[0] is case:
+        return hit[1]
+    fn = False
+    if case.plan is not None and case.plan.navigation is None:
+        from auvguide.metrics.summary import block_metrics
+
+        fn = block_metrics(n_waypoints=len(case.waypoints), waypoints=case.waypoints,
+                           acceptance_radius=case.switching.R, vehicle=case.vehicle,
+                           fin_limit=min(case.autopilot.heading.delta_max, case.autopilot.pitch.delta_max)) or False
+    _BLOCK_METRICS[id(case)] = (case, fn)
+    while len(_BLOCK_METRICS) > CASE_CACHE_SIZE:
+        _BLOCK_METRICS.popitem(last=False)
+    return fn
+
+
 def run_case(scenario, law: str, overrides: Mapping[str, Any], seed: int) -> dict[str, float]:
     """Sweep task: one run's metrics. Raises on invalid input; a diverged run returns its metrics
-    with ``completed = 0`` (the sweep records it)."""
+    with ``completed = 0`` (the sweep records it).
+
+    Without the navigation mode the run goes straight from the compiled loop's record block to the
+    compiled metrics pass (:func:`~auvguide.sim.loop.run_plan_block`,
+    :func:`~auvguide.metrics.summary.block_metrics`): the same numbers as
+    ``case_metrics(case, simulate_prepared(case, seed))``, without building the result and its
+    metadata, which a sweep does not keep."""
     case = cached_case(scenario, law, overrides)
+    fn = _case_block_metrics(case)
+    if fn:
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+            raise ConfigError("seed", f"must be an integer >= 0, got {seed!r}")
+        from auvguide.sim.loop import run_plan_block
+
+        rec, n_rec, status = run_plan_block(case.plan, _current_series(case.plan, int(seed)))
+        m = fn(rec, n_rec)
+        if m is not None:
+            m["diverged"] = 1.0 if status == "diverged" else 0.0
+            return m
     result = simulate_prepared(case, seed)
     m = case_metrics(case, result)
     m["diverged"] = 1.0 if result.status == "diverged" else 0.0

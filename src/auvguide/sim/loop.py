@@ -903,12 +903,22 @@ def _all_finite_kernel(a):
     return True
 
 
+@njit
+def _all_finite3_kernel(a, b, c):
+    """:func:`_all_finite_kernel` of three arrays in one call."""
+    return _all_finite_kernel(a) and _all_finite_kernel(b) and _all_finite_kernel(c)
+
+
 def sample_current(plan: LoopPlan, rng: np.random.Generator | None = None) -> tuple[np.ndarray, ...]:
     """The current of one run of ``plan`` drawn with ``rng``: ``(Vc, betaVc, w_c)`` on the plan's
     ``n_ticks`` base steps, checked finite, C-contiguous float64 (what :func:`run_plan` passes to
     the loop, which only reads them)."""
     n_ticks = plan.n_ticks
     series = plan.current.sample(n_ticks, plan.h, rng)
+    if len(series) == 3 and all(type(a) is np.ndarray and a.dtype == np.float64 and a.shape == (n_ticks,)
+                                and a.flags.c_contiguous and a.flags.writeable for a in series):
+        if _all_finite3_kernel(series[0], series[1], series[2]):  # what the built-in models return
+            return tuple(series)
     cur = []
     for name, a in zip(("current.Vc", "current.betaVc", "current.w_c"), series):
         a = np.ascontiguousarray(a, dtype=np.float64)
@@ -918,6 +928,32 @@ def sample_current(plan: LoopPlan, rng: np.random.Generator | None = None) -> tu
             a = a.copy()
         cur.append(a)
     return tuple(cur)
+
+
+def _run_compiled(plan: LoopPlan, args: list, cur) -> tuple:
+    """The compiled loop on ``args`` (the plan's, written ones copied) and the current ``cur``:
+    ``(rec, n_rec, switch_ticks, x_end, info)``."""
+    rec = np.empty((N_CH, plan.n_rec_max))
+    switch_ticks = np.empty(plan.n_waypoints)
+    x_end = np.empty_like(args[11])
+    info = np.zeros(INFO_N)
+    n_rec = int(compiled_loop()(law_argument(plan.law.kernel), *args, *cur, rec, switch_ticks, x_end, info))
+    return rec, n_rec, switch_ticks, x_end, info
+
+
+def run_plan_block(plan: LoopPlan, current: tuple[np.ndarray, ...]) -> tuple[np.ndarray, int, str]:
+    """The record of one run of ``plan`` (without the navigation mode) on ``current``, a series
+    :func:`sample_current` returned for it (not checked again): ``(rec, n_rec, status)``, ``rec``
+    the read-only ``(N_CH, n_rec_max)`` block whose first ``n_rec`` samples are the channels of
+    ``run_plan(plan, current=current)``. What a Monte-Carlo task that keeps only metrics needs."""
+    if plan.navigation is not None:
+        raise ConfigError("plan", "run_plan_block runs plans without the navigation mode; use run_plan")
+    args = list(plan.args)
+    for j in _WRITTEN_ARGS:
+        args[j] = args[j].copy()
+    rec, n_rec, _, _, info = _run_compiled(plan, args, current)
+    rec.flags.writeable = False
+    return rec, n_rec, STATUS_NAMES[int(info[INFO_STATUS])]
 
 
 def run_plan(plan: LoopPlan, rng: np.random.Generator | None = None, meta: dict | None = None, *,
@@ -952,11 +988,7 @@ def run_plan(plan: LoopPlan, rng: np.random.Generator | None = None, meta: dict 
             seed = nav.seed
         args[_NAV_ARG:_NAV_ARG + 4] = _nav.run_arrays(nav, plan.args[_NAV_ARG], seed, plan.args[_NAV_ARG + 1].shape[0],
                                                       plan.dt_g, plan.p0, plan.n_rec_max)
-    rec = np.empty((N_CH, plan.n_rec_max))
-    switch_ticks = np.empty(plan.n_waypoints)
-    x_end = np.empty_like(args[11])
-    info = np.zeros(INFO_N)
-    n_rec = int(compiled_loop()(law_argument(plan.law.kernel), *args, *cur, rec, switch_ticks, x_end, info))
+    rec, n_rec, switch_ticks, x_end, info = _run_compiled(plan, args, cur)
     h = plan.h
     m = dict(plan.meta)
     m.update({
@@ -1059,6 +1091,7 @@ __all__ = [
     "LoopPlan",
     "prepare_loop",
     "run_plan",
+    "run_plan_block",
     "closed_loop_kernel",
     "quat_to_euler_kernel",
     "euler_to_quat_kernel",
