@@ -399,15 +399,19 @@ def _grid_token(plan) -> int | None:
 
 
 def _current_series(plan, seed: int) -> tuple:
+    """The run's current for ``seed``: ``sample_current(plan, numpy.random.default_rng(seed))``, the
+    generator built by :func:`auvguide.core.rng.seeded_generator` (the same draws, cheaper), kept
+    for repeated seeds."""
+    from auvguide.core.rng import seeded_generator
     from auvguide.sim.loop import sample_current
 
     tok = _grid_token(plan)
     if tok is None or plan.n_ticks > CURRENT_CACHE_MAX_TICKS:
-        return sample_current(plan, np.random.default_rng(seed))
+        return sample_current(plan, seeded_generator(seed))
     key = (tok, seed)
     cur = _CURRENTS.get(key)
     if cur is None:
-        cur = _CURRENTS[key] = sample_current(plan, np.random.default_rng(seed))
+        cur = _CURRENTS[key] = sample_current(plan, seeded_generator(seed))
         while len(_CURRENTS) > CURRENT_CACHE_SIZE:
             _CURRENTS.popitem(last=False)
     else:
